@@ -1,19 +1,26 @@
 //! # trike-dynamics
 //!
-//! Rigid multibody dynamics of vehicles on wheels that roll without slip on
-//! a flat road: the bodies of a `trike-kinematics` linkage (its ground is the
-//! free-floating vehicle body) carry mass, wheels spin on their carriers and
-//! touch the road `z = 0` at their lowest point; springs, dampers and end
-//! stops act along lines between body points, and a rider's steering
-//! torque about the steering joint. Kane's equations are evaluated
-//! numerically from the bodies ([`model`]) and linearised about upright
-//! straight running in the form of the Whipple bicycle benchmark
-//! (Meijaard et al. 2007) extended by the force elements, with eigenvalues,
+//! Rigid multibody dynamics of vehicles on wheels on a flat road: the
+//! bodies of a `trike-kinematics` linkage (its ground is the free-floating
+//! vehicle body) carry mass, wheels spin on their carriers and touch the
+//! road `z = 0` on their toroidal crowns, either rolling without slip
+//! (nonholonomic contact) or on tires ([`tire`]: Magic Formula motorcycle
+//! tires with combined slip, camber, load dependence, relaxation and
+//! radial stiffness, or a linear tire for validation); springs, dampers and
+//! end stops act along lines between body points or on joints, a rider's
+//! steering torque about the steering joint and drive or brake torques on
+//! the wheels. Kane's equations are evaluated numerically from the bodies
+//! ([`model`]); linearised about upright straight running in the form of
+//! the Whipple bicycle benchmark (Meijaard et al. 2007) extended by the
+//! force elements, or as a state space on tires, with eigenvalues,
 //! eigenvectors and named modes (faer), critical speeds and frequency
-//! responses ([`linear`]), and integrated in time by Dormand–Prince 5(4)
-//! with error control and dense output, or fixed-step RK4, under
-//! steering-torque profiles ([`sim`]). The same code serves a bicycle and
-//! a 2F1R vehicle whose front wheels sit on a linkage.
+//! responses ([`linear`]); solved for steady turns ([`trim`]: roll, steer,
+//! slips, forces, steering torque and the steady-circle indexes); and
+//! integrated in time by Dormand–Prince 5(4) with error control and dense
+//! output, or fixed-step RK4, under input profiles and controllers
+//! ([`sim`], [`control`]: open-loop drive/brake, PI speed hold). The same
+//! code serves a bicycle and a 2F1R vehicle whose front wheels sit on a
+//! linkage.
 //!
 //! ```
 //! use nalgebra::{DVector, Matrix3, Point3, Unit, Vector3};
@@ -51,10 +58,11 @@
 //! ```
 //!
 //! ## Not in this crate
-//! Tires with slip (only ideal rolling), uneven roads, a rider controller,
-//! TOML, files and printing; vehicle files are lowered to a
-//! [`model::ModelSpec`] (with spring rates, dampers and equilibrium
-//! preloads) by `trikelab::dynamics`.
+//! Uneven roads, aerodynamic drag, tire rolling resistance, a rider that
+//! steers along a route (built on [`control::Controller`]), TOML, files and
+//! printing; vehicle files are lowered to a [`model::ModelSpec`] (with
+//! spring rates, dampers, equilibrium preloads and tire parameter files)
+//! by `trikelab::dynamics`.
 //!
 //! ## Invariants
 //! * Axes are ISO 8855 (x forward, y left, z up), SI units, the road is
@@ -72,6 +80,7 @@
 //!   gravity, springs) is conserved to the integrator's tolerance (tested
 //!   to 1e-8 over 10 s).
 
+pub mod control;
 pub mod linear;
 pub mod model;
 pub mod sim;

@@ -802,6 +802,52 @@ impl Model {
         self.wheels.len()
     }
 
+    /// Index of the wheel called `name`.
+    pub fn wheel_index(&self, name: &str) -> Option<usize> {
+        self.linkage.wheels.iter().position(|w| w.name == name)
+    }
+
+    /// Radius of wheel `wi`, m.
+    pub fn wheel_radius(&self, wi: usize) -> f64 {
+        self.wheels[wi].radius
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+
+    /// The vehicle's longitudinal inertia with every wheel rolling:
+    /// `m + Σ I_axial / r²`, kg.
+    pub fn longitudinal_inertia_kg(&self) -> f64 {
+        let spin: f64 = self
+            .bodies
+            .iter()
+            .filter_map(|b| {
+                let w = &self.wheels[b.wheel?];
+                Some(w.axis.dot(&(b.inertia * w.axis)) / (w.radius * w.radius))
+            })
+            .sum();
+        self.total_mass() + spin
+    }
+
+    /// The speed a speedometer shows, m/s: on tires the forward velocity of
+    /// the body's reference point along the heading (the speed `u[0]`, no
+    /// evaluation needed); with rolling contact [`Model::forward_speed`]
+    /// (the last wheel's centre along the heading).
+    pub fn heading_speed(&self, q: &DVector<f64>, u: &DVector<f64>) -> Result<f64, DynamicsError> {
+        if self.has_tires() {
+            return u.get(Coord::X as usize).copied().ok_or_else(|| {
+                DynamicsError::InvalidOption(format!(
+                    "{} speeds given, the model has {}",
+                    u.len(),
+                    self.n_speeds()
+                ))
+            });
+        }
+        self.forward_speed(q, u)
+    }
+
     /// Gravity, m/s².
     pub fn gravity(&self) -> f64 {
         self.gravity

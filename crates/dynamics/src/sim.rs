@@ -17,6 +17,7 @@
 //! with the time and the error — never a panic or a non-finite sample.
 
 use crate::DynamicsError;
+use crate::control::{Controller, load_torque};
 use crate::model::{Load, Model};
 use nalgebra::DVector;
 use std::cell::RefCell;
@@ -477,6 +478,9 @@ pub struct Sample {
     pub forward_speed_mps: f64,
     /// The value of each input at this time (N·m), in the order given.
     pub inputs: Vec<f64>,
+    /// The torque of each controller load at this time (N·m), in the order
+    /// of the controllers and their loads ([`run_controlled`]).
+    pub controls: Vec<f64>,
 }
 
 /// How a run ended.
@@ -525,7 +529,13 @@ pub struct Run {
     pub stats: Stats,
 }
 
-fn sample(model: &Model, s: State, inputs: &[Input]) -> Result<Sample, DynamicsError> {
+fn sample(
+    model: &Model,
+    s: State,
+    inputs: &[Input],
+    controllers: &[&dyn Controller],
+    x: &[f64],
+) -> Result<Sample, DynamicsError> {
     if let Some(x) = s.q.iter().chain(s.u.iter()).find(|x| !x.is_finite()) {
         return Err(DynamicsError::NotFinite {
             what: format!("state at t = {} s", s.t),
@@ -536,11 +546,20 @@ fn sample(model: &Model, s: State, inputs: &[Input]) -> Result<Sample, DynamicsE
     let energy_j = finite_or(t + v, "energy", s.t)?;
     let forward_speed_mps = finite_or(fs, "forward speed", s.t)?;
     let inputs = inputs.iter().map(|i| i.torque_nm.at(s.t)).collect();
+    let mut controls = Vec::new();
+    let mut off = 0;
+    for c in controllers {
+        let n = c.n_states();
+        let a = c.actuate(model, s.t, &s.q, &s.u, &x[off..off + n])?;
+        off += n;
+        controls.extend(a.loads.iter().map(load_torque));
+    }
     Ok(Sample {
         state: s,
         energy_j,
         forward_speed_mps,
         inputs,
+        controls,
     })
 }
 
@@ -723,6 +742,21 @@ pub fn run(
     inputs: &[Input],
     opts: &Simulation,
 ) -> Result<Run, DynamicsError> {
+    run_controlled(model, start, inputs, &[], opts)
+}
+
+/// [`run`] with `controllers` evaluated inside the equations of motion:
+/// their loads are added to the inputs' at every evaluation, their states
+/// are integrated with the vehicle's (started from
+/// [`Controller::initial_states`]), and their loads are recorded in
+/// [`Sample::controls`].
+pub fn run_controlled(
+    model: &Model,
+    start: &State,
+    inputs: &[Input],
+    controllers: &[&dyn Controller],
+    opts: &Simulation,
+) -> Result<Run, DynamicsError> {
     check(opts, inputs)?;
     let nq = start.q.len();
     let nu = start.u.len();
@@ -738,6 +772,22 @@ pub fn run(
             model.n_aux()
         )));
     };
+    let mut x0 = Vec::new();
+    for c in controllers {
+        let x = c.initial_states(model, start.t, &q0, &start.u)?;
+        if x.len() != c.n_states() {
+            return Err(DynamicsError::InvalidOption(format!(
+                "controller `{}` gave {} initial states for {}",
+                c.name(),
+                x.len(),
+                c.n_states()
+            )));
+        }
+        x0.extend(x);
+    }
+    let x0 = DVector::from_vec(x0);
+    let nx = x0.len();
+    let na = aux0.len();
     let first = sample(
         model,
         State {
@@ -747,6 +797,8 @@ pub fn run(
             aux: aux0.clone(),
         },
         inputs,
+        controllers,
+        x0.as_slice(),
     )?;
     let t0 = start.t;
     let t_end = t0 + opts.duration_s;
@@ -764,18 +816,22 @@ pub fn run(
     samples.push(first);
     let mut stats = Stats::default();
     let roll_of = |q: &DVector<f64>| q[crate::model::Coord::Roll as usize];
+    // y = [q, u, aux, controller states].
     let split = |y: &DVector<f64>| {
         (
             y.rows(0, nq).into_owned(),
             y.rows(nq, nu).into_owned(),
-            y.rows(nq + nu, y.len() - nq - nu).into_owned(),
+            y.rows(nq + nu, na).into_owned(),
+            y.rows(nq + nu + na, nx).into_owned(),
         )
     };
-    let join = |q: &DVector<f64>, u: &DVector<f64>, a: &DVector<f64>| {
-        let mut y = DVector::zeros(q.len() + u.len() + a.len());
+    let join = |q: &DVector<f64>, u: &DVector<f64>, a: &DVector<f64>, x: &DVector<f64>| {
+        let mut y = DVector::zeros(q.len() + u.len() + a.len() + x.len());
         y.rows_mut(0, q.len()).copy_from(q);
         y.rows_mut(q.len(), u.len()).copy_from(u);
         y.rows_mut(q.len() + u.len(), a.len()).copy_from(a);
+        y.rows_mut(q.len() + u.len() + a.len(), x.len())
+            .copy_from(x);
         y
     };
     // The linkage pose of the last evaluation warm-starts the next pose
@@ -783,17 +839,34 @@ pub fn run(
     // deterministic).
     let warm: RefCell<Option<Pose>> = RefCell::new(None);
     let f = |t: f64, y: &DVector<f64>| -> Result<DVector<f64>, DynamicsError> {
-        let (q, u, a) = split(y);
+        let (q, u, a, x) = split(y);
+        let mut loads = loads_at(inputs, t);
+        let mut xd = DVector::zeros(nx);
+        let mut off = 0;
+        for c in controllers {
+            let n = c.n_states();
+            let act = c.actuate(model, t, &q, &u, &x.as_slice()[off..off + n])?;
+            if act.rates.len() != n {
+                return Err(DynamicsError::InvalidOption(format!(
+                    "controller `{}` gave {} state rates for {n}",
+                    c.name(),
+                    act.rates.len()
+                )));
+            }
+            xd.rows_mut(off, n).copy_from_slice(&act.rates);
+            off += n;
+            loads.extend(act.loads);
+        }
         let w = warm.borrow().clone();
-        let (qd, ud, ad, pose) = rates_warm(model, &q, &u, &a, &loads_at(inputs, t), w.as_ref())?;
+        let (qd, ud, ad, pose) = rates_warm(model, &q, &u, &a, &loads, w.as_ref())?;
         *warm.borrow_mut() = Some(pose);
-        Ok(join(&qd, &ud, &ad))
+        Ok(join(&qd, &ud, &ad, &xd))
     };
     // Records the sample at output `k` (returns the outcome if the run must
     // stop there).
-    let push = |samples: &mut Vec<Sample>, st: State| -> Option<Outcome> {
+    let push = |samples: &mut Vec<Sample>, st: State, x: &DVector<f64>| -> Option<Outcome> {
         let t_s = st.t;
-        match sample(model, st, inputs) {
+        match sample(model, st, inputs, controllers, x.as_slice()) {
             Ok(s) => {
                 let r = roll_of(&s.state.q);
                 samples.push(s);
@@ -806,43 +879,49 @@ pub fn run(
         }
     };
     let mut t = t0;
-    let mut y = join(&q0, &start.u, &aux0);
+    let mut y = join(&q0, &start.u, &aux0, &x0);
     let mut next_out = 1usize;
     match opts.integrator {
         Integrator::Rk4 { dt_s } => {
             let steps = (opts.duration_s / dt_s - 1e-9).ceil().max(0.0) as usize;
             let per_out = (opts.output_step_s / dt_s).round().max(1.0) as usize;
-            let mut s = State {
-                t,
-                q: q0,
-                u: start.u.clone(),
-                aux: aux0,
-            };
             for k in 0..steps {
                 let last = k + 1 == steps;
-                let dt = if last { t_end - s.t } else { dt_s };
+                let dt = if last { t_end - t } else { dt_s };
                 stats.evaluations += 4;
-                match rk4_step_with(model, &s, dt, inputs) {
-                    Ok(mut ns) => {
-                        ns.t = if last {
+                let step = (|| -> Result<DVector<f64>, DynamicsError> {
+                    let k1 = f(t, &y)?;
+                    let k2 = f(t + dt / 2.0, &(&y + &k1 * (dt / 2.0)))?;
+                    let k3 = f(t + dt / 2.0, &(&y + &k2 * (dt / 2.0)))?;
+                    let k4 = f(t + dt, &(&y + &k3 * dt))?;
+                    let y1 = &y + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+                    let (q1, u1, a1, x1) = split(&y1);
+                    let w = warm.borrow().clone();
+                    let qp = model.assemble_from(&q1, w.as_ref())?;
+                    Ok(join(&qp, &u1, &a1, &x1))
+                })();
+                match step {
+                    Ok(y1) => {
+                        y = y1;
+                        t = if last {
                             t_end
                         } else {
                             t0 + (k + 1) as f64 * dt_s
                         };
                         stats.accepted_steps += 1;
-                        s = ns;
-                        if (last || (k + 1) % per_out == 0)
-                            && let Some(o) = push(&mut samples, s.clone())
-                        {
-                            return Ok(Run {
-                                samples,
-                                outcome: o,
-                                stats,
-                            });
+                        if last || (k + 1) % per_out == 0 {
+                            let (q, u, aux, x) = split(&y);
+                            if let Some(o) = push(&mut samples, State { t, q, u, aux }, &x) {
+                                return Ok(Run {
+                                    samples,
+                                    outcome: o,
+                                    stats,
+                                });
+                            }
                         }
                     }
                     Err(error) => {
-                        let outcome = Outcome::ConstraintFailure { t_s: s.t, error };
+                        let outcome = Outcome::ConstraintFailure { t_s: t, error };
                         return Ok(Run {
                             samples,
                             outcome,
@@ -990,9 +1069,9 @@ pub fn run(
                             let th = ((to - t) / h_step).clamp(0.0, 1.0);
                             let th1 = 1.0 - th;
                             let yo = &y + (&ydiff + (&bspl + (&r4 + &r5 * th1) * th) * th1) * th;
-                            let (q, u, aux) = split(&yo);
+                            let (q, u, aux, x) = split(&yo);
                             next_out += 1;
-                            if let Some(o) = push(&mut samples, State { t: to, q, u, aux }) {
+                            if let Some(o) = push(&mut samples, State { t: to, q, u, aux }, &x) {
                                 return Ok(Run {
                                     samples,
                                     outcome: o,
@@ -1001,12 +1080,12 @@ pub fn run(
                             }
                         }
                         // Accept: project onto the contact constraints.
-                        let (q1, u1, a1) = split(&y1);
+                        let (q1, u1, a1, x1) = split(&y1);
                         let w = warm.borrow().clone();
                         match model.assemble_from(&q1, w.as_ref()) {
                             Ok(qp) => {
                                 let moved = (&qp - &q1).amax();
-                                y = join(&qp, &u1, &a1);
+                                y = join(&qp, &u1, &a1, &x1);
                                 t = t1;
                                 stats.accepted_steps += 1;
                                 let mut k7 =

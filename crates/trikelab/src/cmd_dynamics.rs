@@ -16,11 +16,14 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use trike_dynamics::control::{Controller, SpeedHold, WheelDrive};
 use trike_dynamics::linear::{
     BenchmarkForm, Crossing, Mode, ModeKind, benchmark_form, load_vector,
 };
 use trike_dynamics::model::{Coord, Load, Model, ModelSpec};
-use trike_dynamics::sim::{Input, Integrator, Outcome, Profile, Run, Simulation, State, run};
+use trike_dynamics::sim::{
+    Input, Integrator, Outcome, Profile, Run, Simulation, State, run_controlled,
+};
 
 /// Exit code: invalid input.
 const EXIT_INVALID: i32 = 1;
@@ -290,6 +293,27 @@ pub struct SimulateArgs {
     /// `t_s,torque_nm` after a header line).
     #[arg(long = "torque", value_parser = parse_profile)]
     pub torque: Vec<ProfileArg>,
+    /// Drive (positive) or brake (negative) torque on the drive wheel,
+    /// N·m, repeatable (summed), in the forms of `--torque`.
+    #[arg(long = "drive", value_parser = parse_profile)]
+    pub drive: Vec<ProfileArg>,
+    /// Hold the start speed with a PI controller on the drive wheel's
+    /// torque (critically damped with `--hold-time-constant`, limited by
+    /// `--max-drive-torque` and `--max-brake-torque`); adds to `--drive`.
+    #[arg(long)]
+    pub hold_speed: bool,
+    /// Time constant of the speed hold, s.
+    #[arg(long, default_value = "0.5", value_parser = parse_positive)]
+    pub hold_time_constant: f64,
+    /// Largest drive torque of the speed hold, N·m.
+    #[arg(long, default_value = "300", value_parser = parse_positive)]
+    pub max_drive_torque: f64,
+    /// Largest brake torque of the speed hold, N·m.
+    #[arg(long, default_value = "600", value_parser = parse_positive)]
+    pub max_brake_torque: f64,
+    /// Drive wheel (default: the last wheel, the rear one).
+    #[arg(long)]
+    pub drive_wheel: Option<String>,
     /// Rolling without slip instead of the file's tire models.
     #[arg(long)]
     pub rolling: bool,
@@ -1003,13 +1027,40 @@ pub fn run_eigen(a: &EigenArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32
 
 /// Columns of the simulation CSV before the force-element columns
 /// (`<element>_length_m,<element>_force_n` each).
-const SIM_HEADER: &str = "t_s,x_m,y_m,yaw_rad,yaw_rate_radps,roll_rad,steer_rad,roll_rate_radps,steer_rate_radps,forward_speed_mps,steer_torque_nm,energy_j";
+const SIM_HEADER: &str = "t_s,x_m,y_m,yaw_rad,yaw_rate_radps,roll_rad,steer_rad,roll_rate_radps,steer_rate_radps,forward_speed_mps,steer_torque_nm,drive_torque_nm,energy_j";
+
+/// Columns per wheel of the simulation CSV on tires (`<wheel>_…`).
+const WHEEL_COLUMNS: [&str; 9] = [
+    "steer_rad",
+    "camber_rad",
+    "slip_rad",
+    "kappa",
+    "fz_n",
+    "fx_n",
+    "fy_n",
+    "mz_nm",
+    "speed_mps",
+];
 
 fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
     let (ir, is) = (model.speed_of(Coord::Roll as usize), model.speed_of(steer));
     let mut s = String::from(SIM_HEADER);
     for e in model.elements() {
         let _ = write!(s, ",{0}_length_m,{0}_force_n", e.name);
+    }
+    let wheel_names: Vec<String> = match run.samples.first() {
+        Some(x) if model.has_tires() => model
+            .wheel_states(&x.state.q, &x.state.u, &x.state.aux)
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .map(|w| w.wheel)
+            .collect(),
+        _ => Vec::new(),
+    };
+    for w in &wheel_names {
+        for c in WHEEL_COLUMNS {
+            let _ = write!(s, ",{w}_{c}");
+        }
     }
     s.push('\n');
     for x in &run.samples {
@@ -1020,7 +1071,7 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
             .map_err(|e| format!("at t = {} s: {e}", st.t))?;
         let _ = write!(
             s,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
             (st.t * 1e12).round() / 1e12,
             st.q[Coord::X as usize],
             st.q[Coord::Y as usize],
@@ -1032,6 +1083,7 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
             rate(is),
             x.forward_speed_mps,
             x.inputs.iter().sum::<f64>(),
+            x.controls.iter().sum::<f64>(),
             x.energy_j
         );
         let es = model
@@ -1039,6 +1091,26 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
             .map_err(|e| format!("at t = {} s: {e}", st.t))?;
         for [l, _, f] in es {
             let _ = write!(s, ",{l:e},{f:e}");
+        }
+        if !wheel_names.is_empty() {
+            let ws = model
+                .wheel_states(&st.q, &st.u, &st.aux)
+                .map_err(|e| format!("at t = {} s: {e}", st.t))?;
+            for w in ws {
+                for v in [
+                    w.steer_rad,
+                    w.camber_rad,
+                    w.alpha_rad,
+                    w.kappa,
+                    w.fz_n,
+                    w.fx_n,
+                    w.fy_n,
+                    w.mz_nm,
+                    w.speed_mps,
+                ] {
+                    let _ = write!(s, ",{v:e}");
+                }
+            }
         }
         s.push('\n');
     }
@@ -1081,10 +1153,20 @@ fn sim_summary(name: &str, a: &SimulateArgs, run: &Run, steer: usize) -> String 
     };
     let _ = writeln!(
         s,
-        "{name}: from {} m/s with a {} rad/s roll-rate kick, {} steering-torque profile(s); {integ}; output every {} s",
+        "{name}: from {} m/s with a {} rad/s roll-rate kick, {} steering-torque profile(s){}{}; {integ}; output every {} s",
         a.speed,
         a.roll_rate,
         a.torque.len(),
+        if a.drive.is_empty() {
+            String::new()
+        } else {
+            format!(", {} drive-torque profile(s)", a.drive.len())
+        },
+        if a.hold_speed {
+            format!(", speed held (τ {} s)", a.hold_time_constant)
+        } else {
+            String::new()
+        },
         a.dt
     );
     let _ = writeln!(
@@ -1133,6 +1215,22 @@ fn sim_summary(name: &str, a: &SimulateArgs, run: &Run, steer: usize) -> String 
     s
 }
 
+/// The sum of the profiles given (CSV tables read), `None` if none.
+fn summed(args: &[ProfileArg]) -> Result<Option<Profile>, String> {
+    let mut profiles = Vec::new();
+    for p in args {
+        match p {
+            ProfileArg::Given(p) => profiles.push(p.clone()),
+            ProfileArg::Csv(path) => profiles.push(read_profile_csv(path)?),
+        }
+    }
+    Ok(match profiles.len() {
+        0 => None,
+        1 => profiles.pop(),
+        _ => Some(Profile::Sum(profiles)),
+    })
+}
+
 /// Runs `trike simulate`; returns the exit code.
 pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     let Some(l) = load(&a.file, a.rolling, err) else {
@@ -1150,30 +1248,32 @@ pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) 
         return EXIT_INVALID;
     }
     let steer_name = crate::dynamics::coordinate_name(&l.spec, steer);
-    let mut profiles = Vec::new();
-    for p in &a.torque {
-        match p {
-            ProfileArg::Given(p) => profiles.push(p.clone()),
-            ProfileArg::Csv(path) => match read_profile_csv(path) {
-                Ok(p) => profiles.push(p),
-                Err(e) => {
-                    let _ = writeln!(err, "error: steering torque: {e}");
-                    return EXIT_INVALID;
-                }
-            },
+    let (steer_torque, drive_torque) = match (summed(&a.torque), summed(&a.drive)) {
+        (Ok(s), Ok(d)) => (s, d),
+        (Err(e), _) => {
+            let _ = writeln!(err, "error: steering torque: {e}");
+            return EXIT_INVALID;
         }
-    }
-    let inputs: Vec<Input> = if profiles.is_empty() {
-        Vec::new()
-    } else {
-        vec![Input {
+        (_, Err(e)) => {
+            let _ = writeln!(err, "error: drive torque: {e}");
+            return EXIT_INVALID;
+        }
+    };
+    let inputs: Vec<Input> = steer_torque
+        .into_iter()
+        .map(|torque_nm| Input {
             joint: steer_name.clone(),
-            torque_nm: if profiles.len() == 1 {
-                profiles.remove(0)
-            } else {
-                Profile::Sum(profiles)
-            },
-        }]
+            torque_nm,
+        })
+        .collect();
+    let drive_wheel = match &a.drive_wheel {
+        Some(w) => w.clone(),
+        None => l
+            .spec
+            .linkage
+            .wheels
+            .last()
+            .map_or_else(String::new, |w| w.name.clone()),
     };
     let start = (|| {
         let q0 = model.static_equilibrium(&nalgebra::DVector::zeros(model.n_coords()))?;
@@ -1182,6 +1282,21 @@ pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) 
             .speed_of(Coord::Roll as usize)
             .ok_or(trike_dynamics::DynamicsError::NoForwardSpeed)?;
         u[ir] = a.roll_rate;
+        let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
+        if let Some(p) = &drive_torque {
+            controllers.push(Box::new(WheelDrive::new(model, &drive_wheel, p.clone())?));
+        }
+        if a.hold_speed {
+            controllers.push(Box::new(SpeedHold::new(
+                model,
+                &drive_wheel,
+                Profile::Constant { value: a.speed },
+                a.hold_time_constant,
+                a.max_drive_torque,
+                a.max_brake_torque,
+            )?));
+        }
+        let controllers: Vec<&dyn Controller> = controllers.iter().map(|c| c.as_ref()).collect();
         let opts = Simulation {
             integrator: match a.integrator {
                 IntegratorKind::Dopri5 => Integrator::Dopri5 {
@@ -1196,7 +1311,7 @@ pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) 
             capsize_roll_rad: a.capsize_deg.to_radians(),
             max_steps: 10_000_000,
         };
-        run(model, &State::new(0.0, q0, u), &inputs, &opts)
+        run_controlled(model, &State::new(0.0, q0, u), &inputs, &controllers, &opts)
     })();
     let result = match start {
         Ok(r) => r,
@@ -1415,6 +1530,69 @@ mod tests {
         let svg = std::fs::read_to_string(dir.join("benchmark_bicycle_simulate.svg")).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("steer (steer)"));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn simulate_with_drive_torque_and_speed_hold() {
+        // 12 N·m on the rear wheel of the upright benchmark bicycle:
+        // v̇ = T / (r_R (m + I_R/r_R² + I_F/r_F²)).
+        let f = bicycle();
+        let col = |csv: &str, row: usize, k: usize| -> f64 {
+            csv.lines()
+                .nth(row)
+                .unwrap()
+                .split(',')
+                .nth(k)
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        let args = ["simulate", &f, "--speed", "3", "--roll-rate", "0"];
+        let (code, out, err) = trike(
+            &[
+                &args[..],
+                &["--duration", "1", "--dt", "0.5", "--drive", "const:12"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, 0, "{err}");
+        let me = 94.0 + 0.12 / 0.09 + 0.28 / 0.1225;
+        assert!(
+            (col(&out, 3, 9) - (3.0 + 12.0 / (0.3 * me))).abs() < 1e-6,
+            "{out}"
+        );
+        assert_eq!(col(&out, 3, 11), 12.0);
+        // The speed hold brings a braked bicycle back to its start speed.
+        let (code, out, err) = trike(
+            &[
+                &args[..],
+                &[
+                    "--duration",
+                    "6",
+                    "--dt",
+                    "1",
+                    "--hold-speed",
+                    "--hold-time-constant",
+                    "0.3",
+                ],
+                &["--drive", "pulse:0:1:-10"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("speed held (τ 0.3 s)"), "{err}");
+        assert!(col(&out, 2, 9) < 3.0 - 1e-3, "{out}");
+        assert!((col(&out, 7, 9) - 3.0).abs() < 1e-3, "{out}");
+        // Unknown drive wheel: a clear error.
+        let (code, _, err) = trike(
+            &[
+                &args[..],
+                &["--drive", "const:1", "--drive-wheel", "middle"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, EXIT_INVALID);
+        assert!(err.contains("middle"), "{err}");
     }
 
     #[test]
