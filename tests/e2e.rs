@@ -319,35 +319,31 @@ fn trike_springs_sizes_the_research_vehicle() {
 
 #[test]
 fn trike_springs_reports_springs_it_cannot_size() {
-    // The reference vehicle types only its front spring's velocity ratio
-    // (a design value: its front travels are coupled through the steering,
-    // so the kinematics cannot sweep parallel travel); its rear spring is
-    // sized from the kinematics' curve. Without the typed ratio the front
-    // spring is reported with the reason and the exit code says the job is
-    // incomplete.
+    // The reference vehicle's springs are both sized from the kinematics'
+    // velocity-ratio curves. With a front stroke the linkage cannot reach
+    // (200 mm of bump) the front spring's curve cannot be computed: it is
+    // reported with the reason and the exit code says the job is
+    // incomplete, while the rear spring is still sized.
     let (code, out, _) = trike(&["springs", "configs/vehicles/reference_2f1r.toml"]);
     assert_eq!(code, 0, "{out}");
     assert!(
-        out.contains("front_spring: velocity ratio: vehicle file"),
+        out.contains("front_spring: velocity ratio: computed from the hardpoints"),
         "{out}"
     );
     let text =
         std::fs::read_to_string(root().join("configs/vehicles/reference_2f1r.toml")).unwrap();
     let tires = root().join("configs/tires");
-    let without: String = text
-        .lines()
-        .filter(|l| !l.starts_with("velocity_ratio = 1.2"))
-        .map(|l| format!("{l}\n"))
-        .collect::<String>()
+    let long = text
+        .replace("[front]\nstroke_mm = 30", "[front]\nstroke_mm = 200")
         .replace("../tires", &tires.display().to_string());
-    assert_ne!(without.len(), text.len());
+    assert!(long.contains("stroke_mm = 200"));
     let dir = std::env::temp_dir().join(format!("trike-e2e-springs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let copy = dir.join("reference_2f1r.toml");
-    std::fs::write(&copy, without).unwrap();
+    std::fs::write(&copy, long).unwrap();
     let (code, out, _) = trike(&["springs", copy.to_str().unwrap()]);
     let _ = std::fs::remove_dir_all(&dir);
-    assert_eq!(code, 1);
+    assert_eq!(code, 1, "{out}");
     assert!(
         out.contains("not sized: front_spring") && out.contains("velocity_ratio"),
         "{out}"

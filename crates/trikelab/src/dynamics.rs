@@ -758,6 +758,69 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "10 s of both trikes on tires: run in release"]
+    fn both_trikes_complete_a_30_kmh_constant_torque_turn_entry() {
+        // Issue 8: 10 s at 30 km/h, a −1 N·m steering-torque step at 0.5 s
+        // (counter-steer: the trikes lean and turn left), the speed held by
+        // the rear-wheel PI controller.
+        use trike_dynamics::control::{Controller, SpeedHold};
+        use trike_dynamics::sim::{Input, Integrator, Outcome, Profile, Simulation, State};
+        for f in ["research_2f1r.toml", "reference_2f1r.toml"] {
+            let v = trike_file(f);
+            let m = model(&v).unwrap();
+            let q0 = m.static_equilibrium(&DVector::zeros(m.n_coords())).unwrap();
+            let speed = 30.0 / 3.6;
+            let u = m.forward_speeds(&q0, speed).unwrap();
+            let steer = coordinate_name(&model_spec(&v).unwrap(), m.internal(0));
+            let hold = SpeedHold::new(
+                &m,
+                "rear",
+                Profile::Constant { value: speed },
+                0.5,
+                300.0,
+                600.0,
+            )
+            .unwrap();
+            let c: [&dyn Controller; 1] = [&hold];
+            let r = trike_dynamics::sim::run_controlled(
+                &m,
+                &State::new(0.0, q0, u),
+                &[Input {
+                    joint: steer,
+                    torque_nm: Profile::Step {
+                        t_s: 0.5,
+                        value: -1.0,
+                    },
+                }],
+                &c,
+                &Simulation {
+                    integrator: Integrator::Dopri5 {
+                        rtol: 1e-6,
+                        atol: 1e-6,
+                        max_step_s: 0.05,
+                    },
+                    duration_s: 10.0,
+                    output_step_s: 0.1,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(r.outcome, Outcome::Completed, "{f}");
+            let last = r.samples.last().unwrap();
+            let roll = last.state.q[Coord::Roll as usize];
+            assert!(roll < -0.02 && roll > -0.5, "{f}: leans left, {roll}");
+            // Settled: the roll no longer changes and the speed is held.
+            let before = &r.samples[r.samples.len() - 11];
+            let settled = (roll - before.state.q[Coord::Roll as usize]).abs();
+            assert!(settled < 1e-3, "{f}: {settled}");
+            assert!((m.heading_speed(&last.state.q, &last.state.u).unwrap() - speed).abs() < 1e-3);
+            // Turning left: the heading grows.
+            let yaw = last.state.q[Coord::Yaw as usize];
+            assert!(yaw > 0.5, "{f}: {yaw}");
+        }
+    }
+
+    #[test]
     fn three_wheelers_lower_to_a_model_with_free_roll_and_steer() {
         for f in ["reference_2f1r.toml", "research_2f1r.toml"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
