@@ -561,20 +561,24 @@ pub struct StateSpace {
     pub mass_diag: Vec<f64>,
 }
 
-/// Share of a mode's kinetic energy in the steering rate above which an
-/// oscillatory mode of 4 Hz or more counts as wobble on tires, even when
-/// another coordinate (the front linkage moving with the steering)
-/// dominates it.
-pub const WOBBLE_STEER_SHARE: f64 = 0.2;
+/// Lowest frequency of a wobble, Hz: steer-dominated oscillations below
+/// it are weave-like.
+pub const WOBBLE_MIN_HZ: f64 = 4.0;
 
 impl StateSpace {
     /// The modes at this speed, named by the rate with the largest
     /// kinetic-energy share `|v_k|² M_kk` (`v` the rate part of the
     /// eigenvector; the lateral velocity, part of every lateral mode, left
     /// out), `steer` being the steering coordinate's index in `q`:
-    /// * an oscillatory mode of 4 Hz or more with at least
-    ///   [`WOBBLE_STEER_SHARE`] of its energy in the steering rate (or
-    ///   steer-dominated): wobble;
+    /// * wobble: of the oscillatory modes at [`WOBBLE_MIN_HZ`] or more
+    ///   whose steer angle is the largest of the body's angles (roll, yaw)
+    ///   and the steer (in rad) and at least half the shape's largest
+    ///   component, the one of lowest frequency — the
+    ///   front assembly oscillating about its steering axis against the
+    ///   tires' aligning and cornering forces, the body answering in yaw
+    ///   and roll. (The energy share cannot name it: the body's yaw
+    ///   inertia outweighs the steering's by two orders, so a small yaw
+    ///   carries most of the energy.)
     /// * roll- or yaw-dominated below 4 Hz: capsize (real) or weave;
     /// * steer-dominated: castering (real) or weave (below 4 Hz);
     /// * otherwise [`ModeKind::Coordinate`] with the index in
@@ -584,7 +588,11 @@ impl StateSpace {
     pub fn modes(&self, steer: usize) -> Result<Vec<Mode>, DynamicsError> {
         let nc = self.coords.len();
         let nr = self.rate_coords.len();
+        let at = |c: usize| self.rate_coords.iter().position(|&rc| rc == c);
+        let (k_steer, k_roll, k_yaw) =
+            (at(steer), at(Coord::Roll as usize), at(Coord::Yaw as usize));
         let mut out = Vec::new();
+        let mut wobble: Option<(usize, f64)> = None;
         for (lambda, vec) in eigen(&self.a)? {
             if lambda.im < -1e-9 {
                 continue;
@@ -596,26 +604,18 @@ impl StateSpace {
                 .filter(|&k| self.rate_coords[k] != Coord::Y as usize)
                 .map(|k| (k, rates[k].norm_sqr() * self.mass_diag[self.rate_coords[k]]))
                 .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-
             let c = self.rate_coords[dom];
             let osc = lambda.im > 1e-9;
             let f_hz = lambda.im / (2.0 * std::f64::consts::PI);
-            // Steer share of the mode's kinetic energy (lateral velocity
-            // left out as above).
-            let energy: f64 = (0..nr)
-                .filter(|&k| self.rate_coords[k] != Coord::Y as usize)
-                .map(|k| rates[k].norm_sqr() * self.mass_diag[self.rate_coords[k]])
-                .sum();
-            let steer_share = self
-                .rate_coords
-                .iter()
-                .position(|&rc| rc == steer)
-                .map_or(0.0, |k| {
-                    rates[k].norm_sqr() * self.mass_diag[steer] / energy.max(1e-300)
-                });
-            let kind = if osc && f_hz >= 4.0 && steer_share >= WOBBLE_STEER_SHARE && c != steer {
-                ModeKind::Wobble
-            } else if (c == Coord::Roll as usize || c == Coord::Yaw as usize) && f_hz < 4.0 {
+            let amp = |k: Option<usize>| k.map_or(0.0, |k| rates[k].norm());
+            let largest = rates.iter().map(|x| x.norm()).fold(0.0, f64::max);
+            let steer_led = amp(k_steer) >= amp(k_roll).max(amp(k_yaw))
+                && amp(k_steer) >= 0.5 * largest
+                && largest > 0.0;
+            if osc && f_hz >= WOBBLE_MIN_HZ && steer_led && wobble.is_none_or(|(_, f)| f_hz < f) {
+                wobble = Some((out.len(), f_hz));
+            }
+            let kind = if (c == Coord::Roll as usize || c == Coord::Yaw as usize) && f_hz < 4.0 {
                 if osc {
                     ModeKind::Weave
                 } else {
@@ -624,7 +624,7 @@ impl StateSpace {
             } else if c == steer {
                 match (osc, f_hz >= 4.0) {
                     (false, _) => ModeKind::Castering,
-                    (true, true) => ModeKind::Wobble,
+                    (true, true) => ModeKind::Coordinate(dom),
                     (true, false) => ModeKind::Weave,
                 }
             } else {
@@ -635,6 +635,9 @@ impl StateSpace {
                 shape: normalised_shape(rates),
                 kind,
             });
+        }
+        if let Some((k, _)) = wobble {
+            out[k].kind = ModeKind::Wobble;
         }
         Ok(out)
     }
@@ -841,4 +844,55 @@ pub fn crossings_of(
     }
     out.sort_by(|x, y| x.speed_mps.total_cmp(&y.speed_mps));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Uncoupled roll and steer oscillators (`f` Hz, damping ratio 0.1)
+    /// and a first-order yaw rate: state `[φ, δ, r, φ̇, δ̇]`.
+    fn oscillators(f_roll: f64, f_steer: f64) -> StateSpace {
+        let mut a = DMatrix::zeros(5, 5);
+        for (q, u, f) in [(0, 3, f_roll), (1, 4, f_steer)] {
+            let w = 2.0 * std::f64::consts::PI * f;
+            a[(q, u)] = 1.0;
+            a[(u, q)] = -w * w;
+            a[(u, u)] = -0.2 * w;
+        }
+        a[(2, 2)] = -1.0;
+        let mut mass_diag = vec![0.0; 7];
+        mass_diag[3] = 100.0;
+        mass_diag[4] = 50.0;
+        mass_diag[6] = 0.5;
+        StateSpace {
+            speed_mps: 5.0,
+            coords: vec![4, 6],
+            a,
+            b: None,
+            reference_residual: 0.0,
+            rate_coords: vec![3, 4, 6],
+            mass_diag,
+        }
+    }
+
+    fn wobble_hz(ss: &StateSpace) -> Option<f64> {
+        ss.modes(6)
+            .unwrap()
+            .iter()
+            .find(|m| m.kind == ModeKind::Wobble)
+            .map(Mode::frequency_hz)
+    }
+
+    #[test]
+    fn the_wobble_is_the_steer_led_oscillation_above_4_hz() {
+        let w = wobble_hz(&oscillators(6.0, 8.0)).unwrap();
+        assert!((w - 8.0 * (1.0 - 0.01_f64).sqrt()).abs() < 1e-9, "{w}");
+        // The roll oscillation is not a wobble, however fast; a steer
+        // oscillation below 4 Hz is weave-like, not a wobble.
+        assert_eq!(wobble_hz(&oscillators(12.0, 3.0)), None);
+        let modes = oscillators(12.0, 3.0).modes(6).unwrap();
+        assert!(modes.iter().any(|m| m.kind == ModeKind::Weave));
+    }
 }

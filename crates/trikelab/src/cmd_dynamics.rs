@@ -442,6 +442,19 @@ fn lag_s(h: nalgebra::Complex<f64>, f_hz: f64) -> f64 {
 }
 
 impl Eigen {
+    /// `(speed, frequency Hz, damping ratio)` of the wobble at every speed
+    /// where one is named.
+    fn wobble(&self) -> Vec<(f64, f64, f64)> {
+        self.speeds
+            .iter()
+            .zip(&self.modes)
+            .filter_map(|(v, ms)| {
+                ms.iter()
+                    .find(|m| m.kind == ModeKind::Wobble)
+                    .map(|m| (*v, m.frequency_hz(), m.damping_ratio()))
+            })
+            .collect()
+    }
     fn weave(&self) -> Option<f64> {
         self.crossings
             .iter()
@@ -741,6 +754,19 @@ fn eigen_text(name: &str, e: &Eigen) -> String {
     {
         let _ = writeln!(s, "  self-stable for {w:.4} < v < {c:.4} m/s");
     }
+    let wob = e.wobble();
+    if !wob.is_empty() {
+        let _ = writeln!(
+            s,
+            "  wobble (the lowest steer-led oscillation at 4 Hz or more) against speed:"
+        );
+        let step = wob.len().div_ceil(12);
+        for (k, (v, f, z)) in wob.iter().enumerate() {
+            if k % step == 0 || k + 1 == wob.len() {
+                let _ = writeln!(s, "    {v:8.3} m/s  {f:7.3} Hz  ζ {z:7.4}");
+            }
+        }
+    }
     if !e.crossings.is_empty() {
         let _ = writeln!(s, "  crossings of the imaginary axis:");
         for c in &e.crossings {
@@ -901,6 +927,7 @@ fn eigen_json(name: &str, e: &Eigen) -> Value {
         "vehicle": name,
         "coordinates": e.coords,
         "weave_speed_mps": e.weave(),
+        "wobble": e.wobble().iter().map(|(v, f, z)| json!({"speed_mps": v, "frequency_hz": f, "damping_ratio": z})).collect::<Vec<_>>(),
         "capsize_speed_mps": e.capsize(),
         "crossings": crossings,
         "coupling": e.form.as_ref().ok().map(|f| f.coupling),
@@ -989,6 +1016,27 @@ pub fn run_eigen(a: &EigenArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32
             (dir.join(format!("{}_eigen.csv", l.name)), csv.clone()),
             (dir.join(format!("{}_modes.csv", l.name)), modes_csv(&e)),
         ];
+        let wob = e.wobble();
+        if !wob.is_empty() {
+            let mut c = String::from("speed_mps,frequency_hz,damping_ratio\n");
+            for (v, f, z) in &wob {
+                let _ = writeln!(c, "{v},{f:e},{z:e}");
+            }
+            docs.push((dir.join(format!("{}_wobble.csv", l.name)), c));
+            docs.push((
+                dir.join(format!("{}_wobble.svg", l.name)),
+                line_plot(
+                    &format!("{}: wobble damping", l.name),
+                    "speed, m/s",
+                    "damping ratio",
+                    &[Series {
+                        name: "wobble ζ".into(),
+                        points: wob.iter().map(|(v, _, z)| (*v, *z)).collect(),
+                        dashed: false,
+                    }],
+                ),
+            ));
+        }
         for (suffix, svg) in eigen_plots(&l.name, &e) {
             docs.push((dir.join(format!("{}_eigen_{suffix}.svg", l.name)), svg));
         }

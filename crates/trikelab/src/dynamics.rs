@@ -821,6 +821,36 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "state spaces of both trikes on tires: run in release"]
+    fn both_trikes_have_a_steer_led_wobble_of_7_to_10_hz() {
+        use trike_dynamics::linear::{ModeKind, state_space};
+        for f in ["research_2f1r.toml", "reference_2f1r.toml"] {
+            let v = trike_file(f);
+            let m = model(&v).unwrap();
+            let q = m.static_equilibrium(&DVector::zeros(m.n_coords())).unwrap();
+            let mut damping = Vec::new();
+            for speed in [2.0, 5.0, 8.0, 11.0] {
+                let ss = state_space(&m, &q, speed, None).unwrap();
+                let modes = ss.modes(m.internal(0)).unwrap();
+                let w: Vec<_> = modes
+                    .iter()
+                    .filter(|x| x.kind == ModeKind::Wobble)
+                    .collect();
+                assert_eq!(w.len(), 1, "{f} at {speed} m/s");
+                let hz = w[0].frequency_hz();
+                assert!((7.0..10.0).contains(&hz), "{f} at {speed} m/s: {hz} Hz");
+                damping.push(w[0].damping_ratio());
+            }
+            // Stable, and better damped as the speed grows up to 11 m/s
+            // (the trend `trike eigen` shows; docs/tires.md).
+            assert!(
+                damping.windows(2).all(|d| d[1] > d[0] && d[0] > 0.0),
+                "{f}: {damping:?}"
+            );
+        }
+    }
+
+    #[test]
     fn three_wheelers_lower_to_a_model_with_free_roll_and_steer() {
         for f in ["reference_2f1r.toml", "research_2f1r.toml"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
