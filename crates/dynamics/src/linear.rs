@@ -21,6 +21,7 @@
 
 use crate::DynamicsError;
 use crate::model::{Coord, Model};
+use crate::trim::{Trim, TurnSpec};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// Linear equations in the benchmark form.
@@ -706,17 +707,64 @@ pub fn state_space(
             "the first-order state space is for vehicles on tires; use benchmark_form for rolling contact".into(),
         ));
     }
-    let coords = model.independent_coords().to_vec();
     let u_ref = model.forward_speeds(q_eq, v)?;
     let aux_ref = model.steady_slips(q_eq, &u_ref)?;
+    state_space_at(model, q_eq, &u_ref, &aux_ref, &[], steer_joint)
+}
+
+/// Linearises a vehicle on tires about a steady turn ([`Trim`]): modes in
+/// the turn. The trim's steering and drive torques stay applied (as loads
+/// on `spec.steer_joint` and `spec.drive_wheel`), the forward speed is
+/// held, and `b` is a unit steering torque added to the rider's.
+pub fn state_space_about_trim(
+    model: &Model,
+    trim: &Trim,
+    spec: &TurnSpec,
+) -> Result<StateSpace, DynamicsError> {
+    let loads = [
+        crate::model::Load::JointTorque {
+            joint: spec.steer_joint.clone(),
+            torque_nm: trim.steer_torque_nm,
+        },
+        crate::model::Load::WheelTorque {
+            wheel: spec.drive_wheel.clone(),
+            torque_nm: trim.drive_torque_nm,
+        },
+    ];
+    state_space_at(
+        model,
+        &trim.q,
+        &trim.u,
+        &trim.aux,
+        &loads,
+        Some(&spec.steer_joint),
+    )
+}
+
+/// `A` (and `b`) about the motion `(q_ref, u_ref, aux_ref)` under `loads`.
+fn state_space_at(
+    model: &Model,
+    q_eq: &DVector<f64>,
+    u_ref: &DVector<f64>,
+    aux_ref: &DVector<f64>,
+    loads_ref: &[crate::model::Load],
+    steer_joint: Option<&str>,
+) -> Result<StateSpace, DynamicsError> {
+    if !model.has_tires() {
+        return Err(DynamicsError::InvalidOption(
+            "the first-order state space is for vehicles on tires; use benchmark_form for rolling contact".into(),
+        ));
+    }
+    let v = u_ref[Coord::X as usize];
+    let coords = model.independent_coords().to_vec();
     let (nc, nu, na) = (coords.len(), u_ref.len(), aux_ref.len());
     let n = nc + nu + na;
     let mut x0 = DVector::zeros(n);
     for (k, &c) in coords.iter().enumerate() {
         x0[k] = q_eq[c];
     }
-    x0.rows_mut(nc, nu).copy_from(&u_ref);
-    x0.rows_mut(nc + nu, na).copy_from(&aux_ref);
+    x0.rows_mut(nc, nu).copy_from(u_ref);
+    x0.rows_mut(nc + nu, na).copy_from(aux_ref);
     let rates =
         |x: &DVector<f64>, loads: &[crate::model::Load]| -> Result<DVector<f64>, DynamicsError> {
             let mut q = q_eq.clone();
@@ -738,7 +786,10 @@ pub fn state_space(
             out.rows_mut(nc + nu, na).copy_from(&ad);
             Ok(out)
         };
-    let f0 = rates(&x0, &[])?;
+    let with = |extra: &[crate::model::Load]| -> Vec<crate::model::Load> {
+        loads_ref.iter().chain(extra).cloned().collect()
+    };
+    let f0 = rates(&x0, loads_ref)?;
     let h = 1e-6;
     // The forward speed (u_x) is held, as in the benchmark form: its own
     // equation is dropped (it decouples for an x–z-symmetric vehicle and
@@ -751,7 +802,7 @@ pub fn state_space(
         xp[j] += h;
         let mut xm = x0.clone();
         xm[j] -= h;
-        let col = (rates(&xp, &[])? - rates(&xm, &[])?) / (2.0 * h);
+        let col = (rates(&xp, loads_ref)? - rates(&xm, loads_ref)?) / (2.0 * h);
         for (ii, &i) in keep.iter().enumerate() {
             a[(ii, jj)] = col[i];
         }
@@ -765,14 +816,14 @@ pub fn state_space(
                     torque_nm: t,
                 }]
             };
-            let full = (rates(&x0, &load(1.0))? - rates(&x0, &load(-1.0))?) * 0.5;
+            let full = (rates(&x0, &with(&load(1.0)))? - rates(&x0, &with(&load(-1.0)))?) * 0.5;
             Some(DVector::from_iterator(
                 keep.len(),
                 keep.iter().map(|&i| full[i]),
             ))
         }
     };
-    let ((m_ref, _, _), _) = model.full_kane(q_eq, &u_ref, &aux_ref, &[])?;
+    let ((m_ref, _, _), _) = model.full_kane(q_eq, u_ref, aux_ref, loads_ref)?;
     let rate_coords: Vec<usize> = (0..nu).filter(|&k| k != Coord::X as usize).collect();
     Ok(StateSpace {
         speed_mps: v,

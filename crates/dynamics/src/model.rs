@@ -1219,12 +1219,8 @@ impl Model {
         Ok(b)
     }
 
-    /// Partial velocities `W_b = J_b B` at `q`, with `B`.
-    fn partials(&self, q: &DVector<f64>) -> Result<Partials, DynamicsError> {
-        self.partials_from(q, None)
-    }
-
-    /// [`Model::partials`] with the linkage pose solved from `warm`.
+    /// Partial velocities `W_b = J_b B` at `q`, with `B`, the linkage pose
+    /// solved from `warm` (the design pose when `None`).
     fn partials_from(
         &self,
         q: &DVector<f64>,
@@ -1738,7 +1734,18 @@ impl Model {
         q: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Result<(f64, f64, f64), DynamicsError> {
-        let Partials { kin, w, .. } = self.partials(q)?;
+        self.energy_and_speed_from(q, u, None)
+    }
+
+    /// [`Model::energy_and_speed`] with the linkage pose solved from
+    /// `warm` (the design pose when `None`).
+    pub(crate) fn energy_and_speed_from(
+        &self,
+        q: &DVector<f64>,
+        u: &DVector<f64>,
+        warm: Option<&Pose>,
+    ) -> Result<(f64, f64, f64), DynamicsError> {
+        let Partials { kin, w, .. } = self.partials_from(q, warm)?;
         let fwd = self.forward_body()?;
         let vel = &w[fwd] * u;
         let (sy, cy) = q[Coord::Yaw as usize].sin_cos();

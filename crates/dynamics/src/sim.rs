@@ -535,6 +535,7 @@ fn sample(
     inputs: &[Input],
     controllers: &[&dyn Controller],
     x: &[f64],
+    warm: Option<&Pose>,
 ) -> Result<Sample, DynamicsError> {
     if let Some(x) = s.q.iter().chain(s.u.iter()).find(|x| !x.is_finite()) {
         return Err(DynamicsError::NotFinite {
@@ -542,7 +543,7 @@ fn sample(
             value: *x,
         });
     }
-    let (t, v, fs) = model.energy_and_speed(&s.q, &s.u)?;
+    let (t, v, fs) = model.energy_and_speed_from(&s.q, &s.u, warm)?;
     let energy_j = finite_or(t + v, "energy", s.t)?;
     let forward_speed_mps = finite_or(fs, "forward speed", s.t)?;
     let inputs = inputs.iter().map(|i| i.torque_nm.at(s.t)).collect();
@@ -799,6 +800,7 @@ pub fn run_controlled(
         inputs,
         controllers,
         x0.as_slice(),
+        None,
     )?;
     let t0 = start.t;
     let t_end = t0 + opts.duration_s;
@@ -866,7 +868,8 @@ pub fn run_controlled(
     // stop there).
     let push = |samples: &mut Vec<Sample>, st: State, x: &DVector<f64>| -> Option<Outcome> {
         let t_s = st.t;
-        match sample(model, st, inputs, controllers, x.as_slice()) {
+        let w = warm.borrow().clone();
+        match sample(model, st, inputs, controllers, x.as_slice(), w.as_ref()) {
             Ok(s) => {
                 let r = roll_of(&s.state.q);
                 samples.push(s);

@@ -9,8 +9,10 @@
 //! roll, pitch, internal — the steering angle among them), the lateral
 //! velocity, the wheel spins, the rider's steering torque and the drive
 //! torque on one wheel that holds the speed against the tires' drag:
-//! as many unknowns as equations, by damped Newton with a central
-//! difference Jacobian.
+//! as many unknowns as equations, by damped quasi-Newton: a central
+//! difference Jacobian, refreshed only when Broyden's rank-one updates
+//! stop making progress (a step that fails, or one that does not halve
+//! the residual).
 
 use crate::DynamicsError;
 use crate::model::{Coord, Load, Model, WheelState};
@@ -115,6 +117,10 @@ pub fn steady_turn(
     Ok(t)
 }
 
+/// Damped quasi-Newton on the steady-turn equations from `guess` (or
+/// straight running). A Jacobian carried over from a nearby solve was
+/// tried and dropped: on very stiff tires its first step can land where
+/// the damped iteration stalls.
 fn newton_turn(
     model: &Model,
     spec: &TurnSpec,
@@ -212,12 +218,9 @@ fn newton_turn(
     }
     let scale = model.gravity().max(1.0) * 100.0;
     let mut f = residual(&x)?;
-    let mut iterations = 0;
-    while iterations < 50 {
-        if f.amax() < 1e-8 * scale {
-            break;
-        }
-        iterations += 1;
+    // Central differences (stiff tires make the residual strongly curved
+    // at the scale of a forward difference's error).
+    let fd_jacobian = |x: &DVector<f64>| -> Result<DMatrix<f64>, DynamicsError> {
         let mut jac = DMatrix::zeros(n, nx);
         for j in 0..nx {
             let h = 1e-6 * (1.0 + x[j].abs());
@@ -227,11 +230,24 @@ fn newton_turn(
             xm[j] -= h;
             jac.set_column(j, &((residual(&xp)? - residual(&xm)?) / (2.0 * h)));
         }
-        let dx = jac
-            .clone()
-            .lu()
-            .solve(&(-&f))
-            .ok_or_else(|| DynamicsError::Singular("steady-turn Jacobian".into()))?;
+        Ok(jac)
+    };
+    let mut jac = fd_jacobian(&x)?;
+    let mut fresh = true;
+    let mut iterations = 0;
+    while iterations < 50 {
+        if f.amax() < 1e-8 * scale {
+            break;
+        }
+        iterations += 1;
+        let Some(dx) = jac.clone().lu().solve(&(-&f)) else {
+            if fresh {
+                return Err(DynamicsError::Singular("steady-turn Jacobian".into()));
+            }
+            jac = fd_jacobian(&x)?;
+            fresh = true;
+            continue;
+        };
         // Damped: angles and positions move at most 0.05 per iteration;
         // backtrack while the residual does not fall.
         let mut step = 1.0_f64;
@@ -239,21 +255,40 @@ fn newton_turn(
         if angle_max > 0.05 {
             step = 0.05 / angle_max;
         }
-        let mut accepted = false;
+        let mut accepted = None;
         for _ in 0..12 {
             let xn = &x + &dx * step;
             if let Ok(fn_) = residual(&xn)
                 && fn_.amax() < f.amax()
             {
-                x = xn;
-                f = fn_;
-                accepted = true;
+                accepted = Some((xn, fn_));
                 break;
             }
             step *= 0.5;
         }
-        if !accepted {
-            break;
+        match accepted {
+            Some((xn, fn_)) => {
+                let slow = fn_.amax() > 0.5 * f.amax();
+                // Broyden's rank-one update with the step taken.
+                let sx = &xn - &x;
+                let yf = &fn_ - &f;
+                let ss = sx.norm_squared();
+                if ss > 0.0 {
+                    jac += (&yf - &jac * &sx) * sx.transpose() / ss;
+                }
+                x = xn;
+                f = fn_;
+                fresh = false;
+                if slow {
+                    jac = fd_jacobian(&x)?;
+                    fresh = true;
+                }
+            }
+            None if !fresh => {
+                jac = fd_jacobian(&x)?;
+                fresh = true;
+            }
+            None => break,
         }
     }
     if f.amax() >= 1e-6 * scale {

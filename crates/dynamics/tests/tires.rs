@@ -201,3 +201,52 @@ fn toroidal_tires_lean_further_by_h_over_h_minus_rho() {
         "{ratio} {predicted}"
     );
 }
+
+#[test]
+#[ignore = "Newton on the full model: run in release"]
+fn the_linearisation_about_a_trim_continues_the_straight_running_one() {
+    // About a straight-running trim the linear equations are those of
+    // `state_space`; about ever gentler turns the eigenvalues approach
+    // them; about a real turn the trim is an equilibrium of the full
+    // equations (no state rate left).
+    use trike_dynamics::linear::{state_space, state_space_about_trim};
+    use trike_dynamics::trim::{TurnSpec, steady_turn};
+    let model = Model::new(&bicycle_on_tires(20.0)).unwrap();
+    let q = model
+        .static_equilibrium(&DVector::zeros(model.n_coords()))
+        .unwrap();
+    let v = 5.0;
+    let straight = state_space(&model, &q, v, Some("steer")).unwrap();
+    let spec = |r: f64| TurnSpec {
+        speed_mps: v,
+        radius_m: r,
+        steer_joint: "steer".into(),
+        drive_wheel: "rear".into(),
+    };
+    let eig = |r: f64| {
+        let t = steady_turn(&model, &spec(r), None).unwrap();
+        let ss = state_space_about_trim(&model, &t, &spec(r)).unwrap();
+        assert!(
+            ss.reference_residual < 1e-6,
+            "R {r}: {}",
+            ss.reference_residual
+        );
+        assert_eq!(ss.a.shape(), straight.a.shape());
+        ss.eigenvalues().unwrap()
+    };
+    let e0 = straight.eigenvalues().unwrap();
+    let dist = |e: &[nalgebra::Complex<f64>]| {
+        e.iter()
+            .zip(&e0)
+            .map(|(a, b)| (a - b).norm() / (1.0 + b.norm()))
+            .fold(0.0, f64::max)
+    };
+    let d_inf = dist(&eig(f64::INFINITY));
+    let d_far = dist(&eig(5000.0));
+    let d_near = dist(&eig(100.0));
+    eprintln!(
+        "eigenvalue distance from straight running: R ∞ {d_inf:.2e}, 5000 m {d_far:.2e}, 100 m {d_near:.2e}"
+    );
+    assert!(d_inf < 1e-6, "{d_inf}");
+    assert!(d_far < d_near && d_far < 1e-2, "{d_far} {d_near}");
+}

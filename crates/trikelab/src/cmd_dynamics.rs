@@ -1831,6 +1831,11 @@ pub struct TrimArgs {
     /// the rear).
     #[arg(long)]
     pub drive_wheel: Option<String>,
+    /// Also linearise about each trim and list its modes (name, eigenvalue,
+    /// frequency, damping ratio): modes in the turn, the forward speed and
+    /// the trim's torques held.
+    #[arg(long)]
+    pub modes: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = EigenFormat::Text)]
     pub format: EigenFormat,
@@ -1844,6 +1849,39 @@ pub struct TrimArgs {
 struct TrimRow {
     speed_kmh: f64,
     trim: trike_dynamics::trim::Trim,
+    /// Modes about the trim (`--modes`).
+    modes: Vec<NamedMode>,
+}
+
+/// A mode's name, eigenvalue (1/s), frequency (Hz) and damping ratio.
+type NamedMode = (String, nalgebra::Complex<f64>, f64, f64);
+
+/// The named modes about a trim.
+fn trim_modes(
+    l: &Loaded,
+    trim: &trike_dynamics::trim::Trim,
+    spec: &trike_dynamics::trim::TurnSpec,
+) -> Result<Vec<NamedMode>, String> {
+    let ss = trike_dynamics::linear::state_space_about_trim(&l.model, trim, spec)
+        .map_err(|e| e.to_string())?;
+    let modes = ss.modes(l.model.internal(0)).map_err(|e| e.to_string())?;
+    Ok(modes
+        .iter()
+        .map(|m| {
+            let name = match m.kind {
+                ModeKind::Coordinate(k) => format!(
+                    "{} mode",
+                    match ss.rate_coords[k] {
+                        1 => "lateral velocity".to_string(),
+                        2 => "bounce (z)".to_string(),
+                        c => crate::dynamics::coordinate_name(&l.spec, c),
+                    }
+                ),
+                k => k.name(),
+            };
+            (name, m.eigenvalue, m.frequency_hz(), m.damping_ratio())
+        })
+        .collect())
 }
 
 fn trim_csv(rows: &[TrimRow], radius: f64) -> String {
@@ -1940,6 +1978,19 @@ fn trim_text(name: &str, rows: &[TrimRow], radius: f64) -> String {
                 w.mz_nm,
             );
         }
+        if !r.modes.is_empty() {
+            let _ = writeln!(
+                s,
+                "    modes in the turn (eigenvalue 1/s, Hz, damping ratio):"
+            );
+            for (name, z, f, zeta) in &r.modes {
+                let _ = writeln!(
+                    s,
+                    "      {name:<22} {:>10.4} {:+10.4}i  {f:7.3} Hz  ζ {zeta:7.3}",
+                    z.re, z.im
+                );
+            }
+        }
     }
     s
 }
@@ -1997,7 +2048,24 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
             drive_wheel: drive_wheel.clone(),
         };
         match trike_dynamics::trim::steady_turn(&l.model, &spec, rows.last().map(|r| &r.trim)) {
-            Ok(trim) => rows.push(TrimRow { speed_kmh: v, trim }),
+            Ok(trim) => {
+                let modes = if a.modes {
+                    match trim_modes(&l, &trim, &spec) {
+                        Ok(m) => m,
+                        Err(e) => {
+                            failed = Some(format!("at {v} km/h: linearisation: {e}"));
+                            break;
+                        }
+                    }
+                } else {
+                    Vec::new()
+                };
+                rows.push(TrimRow {
+                    speed_kmh: v,
+                    trim,
+                    modes,
+                });
+            }
             Err(e) => {
                 failed = Some(format!("at {v} km/h: {e}"));
                 break;
@@ -2042,6 +2110,9 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
                         }).collect::<std::collections::BTreeMap<String, f64>>(),
                         "roll_index": trike_dynamics::trim::roll_index(r.trim.steer_torque_nm, r.trim.roll_rad),
                         "acceleration_index": trike_dynamics::trim::acceleration_index(r.trim.steer_torque_nm, r.speed_kmh / 3.6, a.radius),
+                        "modes": r.modes.iter().map(|(name, z, f, zeta)| json!({
+                            "name": name, "eigenvalue": [z.re, z.im], "frequency_hz": f, "damping_ratio": zeta,
+                        })).collect::<Vec<_>>(),
                         "wheels": r.trim.wheels.iter().map(|w| json!({
                             "wheel": w.wheel, "steer_deg": w.steer_rad.to_degrees(), "camber_deg": w.camber_rad.to_degrees(),
                             "slip_deg": w.alpha_rad.to_degrees(), "fz_n": w.fz_n, "fy_n": w.fy_n, "fx_n": w.fx_n, "mz_nm": w.mz_nm,
@@ -2121,5 +2192,27 @@ mod trim_research_tests {
             // front_l and front_r loads (columns 8 + 3 and 16 + 3).
             assert!(num(11) > 100.0 && num(19) > 100.0, "{r:?}");
         }
+        // Modes in the turn at 15 km/h: one wobble, the weave and the
+        // capsize named, every eigenvalue finite.
+        let (code, out, err) = crate::cli::run_args(&[
+            "trim",
+            f.to_str().unwrap(),
+            "--speed",
+            "15",
+            "--radius",
+            "20",
+            "--modes",
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let modes = j["trims"][0]["modes"].as_array().unwrap();
+        let named = |n: &str| modes.iter().filter(|m| m["name"] == n).count();
+        assert_eq!(named("wobble"), 1, "{out}");
+        assert!(named("weave") >= 1 && named("capsize") >= 1, "{out}");
+        let wobble = modes.iter().find(|m| m["name"] == "wobble").unwrap();
+        let hz = wobble["frequency_hz"].as_f64().unwrap();
+        assert!((6.0..12.0).contains(&hz), "{hz}");
     }
 }
