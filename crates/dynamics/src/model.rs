@@ -188,6 +188,17 @@ pub struct WheelState {
     pub mz_nm: f64,
 }
 
+/// Output channels of one state ([`Model::channels`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channels {
+    /// `q̇ = B u`.
+    pub coordinate_rates: DVector<f64>,
+    /// Per force element: length (m), length rate (m/s), force (N).
+    pub elements: Vec<[f64; 3]>,
+    /// Per wheel on tires: steer, camber, slips, load, forces.
+    pub wheels: Vec<WheelState>,
+}
+
 /// The tire of one wheel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelTire {
@@ -1870,6 +1881,50 @@ impl Model {
         }
         let kin = self.kin(q)?;
         let qd = self.b_matrix(&kin)? * u;
+        self.wheel_states_at(&kin, &qd, aux)
+    }
+
+    /// The output channels of a state from one kinematics evaluation:
+    /// coordinate rates [`Model::coordinate_rates`], force elements
+    /// [`Model::element_states`] and, on tires, [`Model::wheel_states`]
+    /// (empty for rolling contact).
+    pub fn channels(
+        &self,
+        q: &DVector<f64>,
+        u: &DVector<f64>,
+        aux: &DVector<f64>,
+    ) -> Result<Channels, DynamicsError> {
+        let kin = self.kin(q)?;
+        let b = self.b_matrix(&kin)?;
+        let qd = &b * u;
+        let ldot = &kin.elem_jac * &qd;
+        let elements = self
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let (l, r) = (kin.elem_len[i], ldot[i]);
+                [l, r, e.spec.force(l, r).0]
+            })
+            .collect();
+        let wheels = if self.has_tires() && aux.len() == self.n_aux() {
+            self.wheel_states_at(&kin, &qd, aux)?
+        } else {
+            Vec::new()
+        };
+        Ok(Channels {
+            coordinate_rates: qd,
+            elements,
+            wheels,
+        })
+    }
+
+    fn wheel_states_at(
+        &self,
+        kin: &Kin,
+        qd: &DVector<f64>,
+        aux: &DVector<f64>,
+    ) -> Result<Vec<WheelState>, DynamicsError> {
         let mut out = Vec::with_capacity(self.tires.len());
         for (wi, tire) in self.tires.iter().enumerate() {
             let TireContact {
@@ -1878,7 +1933,7 @@ impl Model {
                 fz_n: fz,
                 gamma_rad: gamma,
                 ..
-            } = self.tire_contact(&kin, &qd, wi)?;
+            } = self.tire_contact(kin, qd, wi)?;
             let heading = ex.y.atan2(ex.x) - kin.yaw;
             let heading = (heading + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
                 - std::f64::consts::PI;

@@ -9,7 +9,7 @@
 //! roll, pitch, internal — the steering angle among them), the lateral
 //! velocity, the wheel spins, the rider's steering torque and the drive
 //! torque on one wheel that holds the speed against the tires' drag:
-//! as many unknowns as equations, by damped quasi-Newton: a central
+//! as many unknowns as equations, by damped quasi-Newton: a forward
 //! difference Jacobian, refreshed only when Broyden's rank-one updates
 //! stop making progress (a step that fails, or one that does not halve
 //! the residual).
@@ -75,13 +75,13 @@ pub fn steering_ratio(rear_slip_rad: f64, front_slip_rad: f64, steer_rad: f64) -
 
 /// Largest step of lateral acceleration between the trims of the
 /// continuation from straight running, m/s².
-const CONTINUATION_STEP_MPS2: f64 = 0.25;
+const CONTINUATION_STEP_MPS2: f64 = 1.0;
 
 /// Solves the steady turn of `spec`, starting from `guess` (a previous
 /// trim, e.g. at a nearby speed) or — without one, or when Newton fails
 /// from it — by continuation in
 /// curvature from straight running at the same speed (the static
-/// equilibrium), in steps of at most 0.25 m/s² of lateral acceleration,
+/// equilibrium), in steps of at most 1 m/s² of lateral acceleration,
 /// each trim starting from the previous one.
 pub fn steady_turn(
     model: &Model,
@@ -218,33 +218,39 @@ fn newton_turn(
     }
     let scale = model.gravity().max(1.0) * 100.0;
     let mut f = residual(&x)?;
-    // Central differences (stiff tires make the residual strongly curved
-    // at the scale of a forward difference's error).
-    let fd_jacobian = |x: &DVector<f64>| -> Result<DMatrix<f64>, DynamicsError> {
-        let mut jac = DMatrix::zeros(n, nx);
-        for j in 0..nx {
-            let h = 1e-6 * (1.0 + x[j].abs());
-            let mut xp = x.clone();
-            xp[j] += h;
-            let mut xm = x.clone();
-            xm[j] -= h;
-            jac.set_column(j, &((residual(&xp)? - residual(&xm)?) / (2.0 * h)));
-        }
-        Ok(jac)
-    };
-    let mut jac = fd_jacobian(&x)?;
-    let mut fresh = true;
+    // Forward differences: the residual is exact to round-off, so the
+    // Jacobian's accuracy only sets the rate of convergence, not the
+    // answer.
+    let fd_jacobian =
+        |x: &DVector<f64>, f0: &DVector<f64>| -> Result<DMatrix<f64>, DynamicsError> {
+            let mut jac = DMatrix::zeros(n, nx);
+            for j in 0..nx {
+                let h = 1e-6 * (1.0 + x[j].abs());
+                let mut xp = x.clone();
+                xp[j] += h;
+                jac.set_column(j, &((residual(&xp)? - f0) / h));
+            }
+            Ok(jac)
+        };
+    // The Jacobian is made when the first step needs it (a start that is
+    // already a steady state costs one evaluation).
+    let mut jac = DMatrix::zeros(0, 0);
+    let mut fresh = false;
     let mut iterations = 0;
     while iterations < 50 {
         if f.amax() < 1e-8 * scale {
             break;
+        }
+        if iterations == 0 {
+            jac = fd_jacobian(&x, &f)?;
+            fresh = true;
         }
         iterations += 1;
         let Some(dx) = jac.clone().lu().solve(&(-&f)) else {
             if fresh {
                 return Err(DynamicsError::Singular("steady-turn Jacobian".into()));
             }
-            jac = fd_jacobian(&x)?;
+            jac = fd_jacobian(&x, &f)?;
             fresh = true;
             continue;
         };
@@ -280,12 +286,12 @@ fn newton_turn(
                 f = fn_;
                 fresh = false;
                 if slow {
-                    jac = fd_jacobian(&x)?;
+                    jac = fd_jacobian(&x, &f)?;
                     fresh = true;
                 }
             }
             None if !fresh => {
-                jac = fd_jacobian(&x)?;
+                jac = fd_jacobian(&x, &f)?;
                 fresh = true;
             }
             None => break,

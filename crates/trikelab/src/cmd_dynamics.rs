@@ -1114,9 +1114,10 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
     for x in &run.samples {
         let st = &x.state;
         let rate = |k: Option<usize>| k.map_or(0.0, |k| st.u[k]);
-        let qd = model
-            .coordinate_rates(&st.q, &st.u)
+        let ch = model
+            .channels(&st.q, &st.u, &st.aux)
             .map_err(|e| format!("at t = {} s: {e}", st.t))?;
+        let qd = &ch.coordinate_rates;
         let _ = write!(
             s,
             "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
@@ -1134,17 +1135,11 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
             x.controls.iter().sum::<f64>(),
             x.energy_j
         );
-        let es = model
-            .element_states(&st.q, &st.u)
-            .map_err(|e| format!("at t = {} s: {e}", st.t))?;
-        for [l, _, f] in es {
+        for [l, _, f] in &ch.elements {
             let _ = write!(s, ",{l:e},{f:e}");
         }
         if !wheel_names.is_empty() {
-            let ws = model
-                .wheel_states(&st.q, &st.u, &st.aux)
-                .map_err(|e| format!("at t = {} s: {e}", st.t))?;
-            for w in ws {
+            for w in &ch.wheels {
                 for v in [
                     w.steer_rad,
                     w.camber_rad,
