@@ -105,6 +105,24 @@ fn parse_positive(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A speed in m/s, or with a unit: `30km/h` (also `30kmh`) or `8.3m/s`.
+fn parse_speed(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, factor) = if let Some(x) = t.strip_suffix("km/h").or_else(|| t.strip_suffix("kmh")) {
+        (x, 1.0 / 3.6)
+    } else if let Some(x) = t.strip_suffix("m/s") {
+        (x, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v * factor),
+        _ => Err(format!(
+            "`{s}` is not a speed (m/s, or with a unit: `30km/h`, `8.3m/s`)"
+        )),
+    }
+}
+
 fn parse_finite(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
@@ -275,8 +293,9 @@ pub struct EigenArgs {
 pub struct SimulateArgs {
     /// Vehicle file (TOML).
     pub file: PathBuf,
-    /// Initial forward speed, m/s (upright straight running).
-    #[arg(long, value_parser = parse_finite)]
+    /// Initial forward speed (upright straight running): m/s, or with a
+    /// unit, `30km/h` or `8.3m/s`.
+    #[arg(long, value_parser = parse_speed)]
     pub speed: f64,
     /// Initial roll-rate disturbance, rad/s.
     #[arg(long, default_value = "0.5", value_parser = parse_finite)]
@@ -1626,6 +1645,24 @@ mod tests {
         assert!(err.contains("speed held (τ 0.3 s)"), "{err}");
         assert!(col(&out, 2, 9) < 3.0 - 1e-3, "{out}");
         assert!((col(&out, 7, 9) - 3.0).abs() < 1e-3, "{out}");
+        // A speed with a unit: 10.8 km/h is 3 m/s.
+        let (code, out_kmh, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "10.8km/h",
+            "--roll-rate",
+            "0",
+            "--duration",
+            "0.5",
+            "--dt",
+            "0.5",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!((col(&out_kmh, 1, 9) - 3.0).abs() < 1e-12, "{out_kmh}");
+        let (code, _, err) = trike(&["simulate", &f, "--speed", "3 mph"]);
+        assert_ne!(code, 0);
+        assert!(err.contains("is not a speed"), "{err}");
         // Unknown drive wheel: a clear error.
         let (code, _, err) = trike(
             &[
