@@ -111,6 +111,19 @@ fn bench_on_tires(c: &mut Criterion) {
     g.bench_function("simulation_10_s_1_ms_output", |b| {
         b.iter(|| black_box(run(&model, &s0, &[], &opts).unwrap().stats.evaluations))
     });
+    // The tolerance of the validation runs (docs/validation.md): the steps
+    // are then limited by the tires' spin and radial modes, not accuracy.
+    let loose = Simulation {
+        integrator: trike_dynamics::sim::Integrator::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            max_step_s: 0.05,
+        },
+        ..opts
+    };
+    g.bench_function("simulation_10_s_1_ms_output_rtol_1e-6", |b| {
+        b.iter(|| black_box(run(&model, &s0, &[], &loose).unwrap().stats.evaluations))
+    });
     let spec = trike_dynamics::trim::TurnSpec {
         speed_mps: 15.0 / 3.6,
         radius_m: 20.0,
