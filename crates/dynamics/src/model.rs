@@ -1250,7 +1250,25 @@ impl Model {
     ) -> Result<Partials, DynamicsError> {
         let kin = self.kin_reusing(q, warm, reuse)?;
         let b = self.b_matrix(&kin)?;
-        let w = kin.jac.iter().map(|j| j * &b).collect();
+        let w = if self.has_tires() {
+            // B is the identity but for the heading rotation of the x–y
+            // speeds: rotate two columns instead of a full product.
+            let (sy, cy) = kin.yaw.sin_cos();
+            kin.jac
+                .iter()
+                .map(|j| {
+                    let mut w = j.clone();
+                    for r in 0..j.nrows() {
+                        let (a, c) = (j[(r, 0)], j[(r, 1)]);
+                        w[(r, 0)] = a * cy + c * sy;
+                        w[(r, 1)] = -(a * sy) + c * cy;
+                    }
+                    w
+                })
+                .collect()
+        } else {
+            kin.jac.iter().map(|j| j * &b).collect()
+        };
         Ok(Partials { kin, w, b })
     }
 
@@ -1701,13 +1719,16 @@ impl Model {
             let wv = wb.rows(0, 3);
             let ww = wb.rows(3, 3);
             let iw = inertia * ww;
-            mm += wv.transpose() * wv * mass + ww.transpose() * iw;
+            // In place (no temporaries): M += m W_vᵀ W_v + W_ωᵀ I W_ω.
+            mm.gemm_tr(mass, &wv, &wv, 1.0);
+            mm.gemm_tr(1.0, &ww, &iw, 1.0);
             let omega: Vector3<f64> = Vector3::from_iterator((ww * u).iter().copied());
             let av = Vector3::new(wdot_u[bi][0], wdot_u[bi][1], wdot_u[bi][2]);
             let aw = Vector3::new(wdot_u[bi][3], wdot_u[bi][4], wdot_u[bi][5]);
             let fv = (g - av) * mass;
             let tw = -(inertia * aw) - omega.cross(&(inertia * omega));
-            f += wv.transpose() * fv + ww.transpose() * tw;
+            f.gemv_tr(1.0, &wv, &fv, 1.0);
+            f.gemv_tr(1.0, &ww, &tw, 1.0);
         }
         let mut aux_dot = DVector::zeros(0);
         if let Some((loads, aux)) = applied {
