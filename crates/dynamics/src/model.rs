@@ -1391,7 +1391,8 @@ impl Model {
     /// Newton on the non-ignorable coordinates ([`Model::independent_coords`]:
     /// z, roll, pitch and the internal coordinates) for zero generalised
     /// force (gravity, springs, tire loads), the Jacobian by central
-    /// differences. For rolling contact the dependent coordinates are
+    /// differences, its LU factor kept while the residual falls tenfold
+    /// per step (chord steps). For rolling contact the dependent coordinates are
     /// assembled instead. Errors name the residual left.
     pub fn static_equilibrium(
         &self,
@@ -1413,23 +1414,31 @@ impl Model {
         let mut q = q_guess.clone();
         let mut r = resid(&q)?;
         let scale = self.bodies.iter().map(|b| b.mass).sum::<f64>() * self.gravity.max(1.0);
+        // Chord steps: the central-difference Jacobian's LU factor is kept
+        // while the residual falls at least tenfold per step.
+        let mut lu: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> = None;
+        let mut prev = f64::INFINITY;
         for _ in 0..40 {
             if r.amax() < 1e-9 * scale {
                 return Ok(q);
             }
-            let h = 1e-7;
-            let mut jac = DMatrix::zeros(coords.len(), coords.len());
-            for (j, &c) in coords.iter().enumerate() {
-                let mut qp = q.clone();
-                qp[c] += h;
-                let mut qm = q.clone();
-                qm[c] -= h;
-                let d = (resid(&qp)? - resid(&qm)?) / (2.0 * h);
-                jac.set_column(j, &d);
+            if lu.is_none() || r.amax() > 0.1 * prev {
+                let h = 1e-7;
+                let mut jac = DMatrix::zeros(coords.len(), coords.len());
+                for (j, &c) in coords.iter().enumerate() {
+                    let mut qp = q.clone();
+                    qp[c] += h;
+                    let mut qm = q.clone();
+                    qm[c] -= h;
+                    let d = (resid(&qp)? - resid(&qm)?) / (2.0 * h);
+                    jac.set_column(j, &d);
+                }
+                lu = Some(jac.lu());
             }
-            let dq = jac
-                .lu()
-                .solve(&(-&r))
+            prev = r.amax();
+            let dq = lu
+                .as_ref()
+                .and_then(|f| f.solve(&(-&r)))
                 .ok_or_else(|| DynamicsError::Singular("static equilibrium Jacobian".into()))?;
             // Damped step: no coordinate moves more than 0.05 (m or rad).
             let big = dq.amax();
