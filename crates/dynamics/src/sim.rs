@@ -1,6 +1,8 @@
 //! Nonlinear time integration of Kane's equations on the state `(q, u)`
-//! with `q̇ = B(q) u` and `M(q) u̇ = F(q, u) + Q(q, u, t)` (`Q`: force
-//! elements and the rider's inputs, [`Input`]):
+//! (with the tires' lagged slips and the controllers' states) with
+//! `q̇ = B(q) u` and `M(q) u̇ = F(q, u) + Q(q, u, t)` (`Q`: force elements,
+//! tires, the rider's inputs [`Input`] and the loads of
+//! [`crate::control::Controller`]s in [`run_controlled`]):
 //!
 //! * [`Integrator::Dopri5`] — the Dormand–Prince 5(4) embedded pair with
 //!   error control (mixed absolute/relative RMS norm; PI step control
