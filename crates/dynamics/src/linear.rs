@@ -388,7 +388,7 @@ pub enum ModeKind {
 
 impl ModeKind {
     /// A short name ("capsize", "castering", "weave", "wobble", or
-    /// "mode <coordinate index>").
+    /// `"mode <coordinate index>"`).
     pub fn name(&self) -> String {
         match self {
             ModeKind::Capsize => "capsize".into(),

@@ -1127,7 +1127,7 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
 }
 
 /// CSV of a sweep: one line per pose; columns documented in docs/schema.md
-/// (handlebar_deg, travel_<wheel>_mm…, tilt_deg, then per wheel steer, toe,
+/// (`handlebar_deg`, `travel_<wheel>_mm`…, `tilt_deg`, then per wheel steer, toe,
 /// camber, caster, kpi (deg), trail, scrub (mm), centre and contact x y z
 /// (mm), then each spring/damper length (mm), iterations, residual, error).
 pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {

@@ -1,7 +1,7 @@
 //! Vehicle file format v1: load, validate and convert a TOML vehicle file.
 //!
 //! [`load`] reads a file, parses it into the [`raw`] serde structs (unknown
-//! keys rejected), then [`validate`]s and converts it into a [`Vehicle`] in SI
+//! keys rejected), then validates (`validate`) and converts it into a [`Vehicle`] in SI
 //! units (m, rad, kg, N, N/m, s) with left-side entities mirrored. Every
 //! problem found is reported at once, each with file, line, column and key
 //! path ([`SpecError`]). The format is documented key by key in

@@ -1,6 +1,6 @@
 //! The file format as written: serde structs mirroring the TOML one to one,
 //! in file units (mm, deg, kg, N, N/mm, s). Unknown keys are rejected.
-//! Nothing here is validated beyond types; see [`super::validate`].
+//! Nothing here is validated beyond types; see `super::validate`.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
