@@ -355,6 +355,26 @@ pub struct SimulateArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Name of the coordinate of a rate in a state space on tires (the
+/// body-frame lateral and vertical velocities by what they are).
+fn rate_name(spec: &ModelSpec, c: usize) -> String {
+    match c {
+        1 => "lateral velocity".to_string(),
+        2 => "bounce (z)".to_string(),
+        c => crate::dynamics::coordinate_name(spec, c),
+    }
+}
+
+/// The wheel given, or the last wheel (the rear one).
+fn drive_wheel_of(spec: &ModelSpec, given: Option<&String>) -> String {
+    given.cloned().unwrap_or_else(|| {
+        spec.linkage
+            .wheels
+            .last()
+            .map_or_else(String::new, |w| w.name.clone())
+    })
+}
+
 /// A loaded vehicle with its dynamics model.
 struct Loaded {
     name: String,
@@ -537,14 +557,7 @@ fn eigen_on_tires(l: &Loaded, r: &SpeedRange, frf: Option<&SpeedRange>) -> Resul
     } else {
         Vec::new()
     };
-    let coords = rate_coords
-        .iter()
-        .map(|&c| match c {
-            1 => "lateral velocity".to_string(),
-            2 => "bounce (z)".to_string(),
-            c => crate::dynamics::coordinate_name(&l.spec, c),
-        })
-        .collect();
+    let coords = rate_coords.iter().map(|&c| rate_name(&l.spec, c)).collect();
     let sink_mm = -q_eq[Coord::Z as usize] * 1e3;
     let about = format!(
         "linear equations on tires about straight running (static equilibrium: body {sink_mm:.2} mm down on the tires), state = positions [z, roll, pitch, internal], every rate but the forward speed (held), 2 lagged slips per tire"
@@ -1328,15 +1341,7 @@ pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) 
             torque_nm,
         })
         .collect();
-    let drive_wheel = match &a.drive_wheel {
-        Some(w) => w.clone(),
-        None => l
-            .spec
-            .linkage
-            .wheels
-            .last()
-            .map_or_else(String::new, |w| w.name.clone()),
-    };
+    let drive_wheel = drive_wheel_of(&l.spec, a.drive_wheel.as_ref());
     let start = (|| {
         let q0 = model.static_equilibrium(&nalgebra::DVector::zeros(model.n_coords()))?;
         let mut u = model.forward_speeds(&q0, a.speed)?;
@@ -1901,14 +1906,9 @@ fn trim_modes(
         .iter()
         .map(|m| {
             let name = match m.kind {
-                ModeKind::Coordinate(k) => format!(
-                    "{} mode",
-                    match ss.rate_coords[k] {
-                        1 => "lateral velocity".to_string(),
-                        2 => "bounce (z)".to_string(),
-                        c => crate::dynamics::coordinate_name(&l.spec, c),
-                    }
-                ),
+                ModeKind::Coordinate(k) => {
+                    format!("{} mode", rate_name(&l.spec, ss.rate_coords[k]))
+                }
                 k => k.name(),
             };
             (name, m.eigenvalue, m.frequency_hz(), m.damping_ratio())
@@ -1966,7 +1966,7 @@ fn trim_csv(rows: &[TrimRow], radius: f64) -> String {
     s
 }
 
-fn trim_text(name: &str, rows: &[TrimRow], radius: f64) -> String {
+fn trim_text(name: &str, rows: &[TrimRow], radius: f64, gravity: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -1981,7 +1981,7 @@ fn trim_text(name: &str, rows: &[TrimRow], radius: f64) -> String {
             r.speed_kmh,
             t.lateral_accel_mps2,
             t.roll_rad.to_degrees(),
-            -(t.lateral_accel_mps2 / 9.81).atan().to_degrees(),
+            -(t.lateral_accel_mps2 / gravity).atan().to_degrees(),
             t.steer_torque_nm,
             t.drive_torque_nm,
             t.iterations,
@@ -2063,13 +2063,7 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
         return EXIT_INVALID;
     }
     let steer_joint = crate::dynamics::coordinate_name(&l.spec, l.model.internal(0));
-    let drive_wheel = a.drive_wheel.clone().unwrap_or_else(|| {
-        l.spec
-            .linkage
-            .wheels
-            .last()
-            .map_or_else(String::new, |w| w.name.clone())
-    });
+    let drive_wheel = drive_wheel_of(&l.spec, a.drive_wheel.as_ref());
     let mut rows: Vec<TrimRow> = Vec::new();
     let mut failed = None;
     for v in speeds {
@@ -2125,7 +2119,7 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
         ok &= write_file(&dir.join(format!("{}_trim.svg", l.name)), &svg, out, err);
     }
     let text = match a.format {
-        EigenFormat::Text => trim_text(&l.name, &rows, a.radius),
+        EigenFormat::Text => trim_text(&l.name, &rows, a.radius, l.model.gravity()),
         EigenFormat::Csv => csv,
         EigenFormat::Json => {
             let j: Vec<Value> = rows
