@@ -31,8 +31,10 @@ use crate::tire::{TireInput, TireModel, TireSet};
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Vector3};
 use std::sync::Arc;
 use trike_kinematics::linkage::{BodyId, JointKind, Linkage, LinkageSpec};
+use trike_kinematics::motion::{PlanFactor, velocity_terms};
 use trike_kinematics::solve::{
-    Driver, Pose, PoseInput, SolvePlan, SolverParams, displaced, jacobian, solve_planned,
+    Driver, Pose, PoseInput, SolveCache, SolvePlan, SolverParams, displaced, solve_cached,
+    solve_factored,
 };
 
 /// Mass properties fixed to a linkage body (several per body are summed).
@@ -398,6 +400,20 @@ pub struct Model {
 /// `M`, `F` and the coordinate rates `q̇` from one evaluation.
 pub(crate) type KaneRates = (DMatrix<f64>, DVector<f64>, DVector<f64>);
 
+/// A wheel placed on the road: its centre (linkage frame), spin axis
+/// (global), the lowest point of its crown relative to the centre (global)
+/// and that point's height, m.
+struct WheelPlacement {
+    centre: Vector3<f64>,
+    axis: Vector3<f64>,
+    lowest: Vector3<f64>,
+    height: f64,
+}
+
+/// A solved linkage pose: the pose, its drivers, the chord factors left and
+/// the driven Jacobian's factor when asked for.
+type LinkagePose = (Pose, PoseInput, SolveCache, Option<PlanFactor>);
+
 /// Kinematics with the partial velocities `W_b` (6 × m) and `B` (n × m).
 #[derive(Debug, Clone)]
 struct Partials {
@@ -433,8 +449,55 @@ struct Kin {
     pose: Pose,
     /// Pose increments per unit of each internal coordinate.
     sens: Vec<DVector<f64>>,
-    /// The factorisation of the driven Jacobian behind `sens`, when fresh.
-    factor: Option<Arc<faer::linalg::solvers::PartialPivLu<f64>>>,
+    /// The factorisation of the driven Jacobian behind `sens` (none without
+    /// internal coordinates).
+    factor: Option<Arc<PlanFactor>>,
+    /// The drivers the pose was solved for.
+    inp: PoseInput,
+    /// The pose solve's chord factors.
+    cache: SolveCache,
+}
+
+impl Kin {
+    /// A warm start for nearby evaluations.
+    fn warm(&self) -> Warm {
+        Warm {
+            pose: self.pose.clone(),
+            q_internal: self.q_internal.clone(),
+            sens: self.sens.clone(),
+            cache: self.cache.clone(),
+        }
+    }
+
+    /// [`Kin::warm`], consuming the kinematics.
+    fn into_warm(self) -> Warm {
+        Warm {
+            pose: self.pose,
+            q_internal: self.q_internal,
+            sens: self.sens,
+            cache: self.cache,
+        }
+    }
+}
+
+/// What one evaluation of the kinematics leaves for the next nearby one: the
+/// linkage pose with its internal coordinates and pose sensitivities (the
+/// next pose solve starts from the first-order prediction) and the pose
+/// solve's chord factors. A run that passes each evaluation's warm start to
+/// the next is still a deterministic function of its own history.
+#[derive(Debug, Clone)]
+pub struct Warm {
+    pose: Pose,
+    q_internal: Vec<f64>,
+    sens: Vec<DVector<f64>>,
+    cache: SolveCache,
+}
+
+impl Warm {
+    /// The linkage pose.
+    pub fn pose(&self) -> &Pose {
+        &self.pose
+    }
 }
 
 fn finite(what: &str, x: f64) -> Result<f64, DynamicsError> {
@@ -899,13 +962,17 @@ impl Model {
         Coord::Roll as usize..6 + self.n_internal
     }
 
-    /// The linkage pose at `q`, Newton started from `warm` (the design pose
-    /// when `None`).
+    /// The linkage pose at `q`: Newton (chord steps on `warm`'s factors)
+    /// from `warm`'s pose moved to first order along its sensitivities, or
+    /// from the design pose when `None`. Returns the factors it ends with
+    /// and, with `factored`, the driven Jacobian's factor at the pose
+    /// ([`solve_factored`]).
     fn linkage_pose(
         &self,
         q: &DVector<f64>,
-        warm: Option<&Pose>,
-    ) -> Result<(Pose, PoseInput), DynamicsError> {
+        warm: Option<&Warm>,
+        factored: bool,
+    ) -> Result<LinkagePose, DynamicsError> {
         let drivers = self
             .drivers
             .iter()
@@ -929,15 +996,39 @@ impl Model {
             max_branch_jump_rad: std::f64::consts::PI,
             singular_ratio: 1e-12,
         };
-        let s = solve_planned(
-            &self.linkage,
-            &self.plan,
-            &inp,
-            warm.unwrap_or(&self.design),
-            &params,
-            "dynamics",
-        )?;
-        Ok((s.pose, inp))
+        let (start, mut cache) = match warm {
+            Some(w) => {
+                let mut d = DVector::zeros(self.linkage.unknown_count());
+                let mut moved = false;
+                if w.sens.len() == self.n_internal && w.q_internal.len() == self.n_internal {
+                    for (k, sk) in w.sens.iter().enumerate() {
+                        let dq = q[6 + k] - w.q_internal[k];
+                        if dq != 0.0 && sk.len() == d.len() {
+                            d.axpy(dq, sk, 1.0);
+                            moved = true;
+                        }
+                    }
+                }
+                let start = if moved {
+                    displaced(&w.pose, &d, 1.0)
+                } else {
+                    w.pose.clone()
+                };
+                (start, w.cache.clone())
+            }
+            None => (self.design.clone(), SolveCache::default()),
+        };
+        let (l, plan, label) = (&self.linkage, &self.plan, "dynamics");
+        let (s, factor) = if factored {
+            let (s, f) = solve_factored(l, plan, &mut cache, &inp, &start, &params, label)?;
+            (s, Some(f))
+        } else {
+            (
+                solve_cached(l, plan, &mut cache, &inp, &start, &params, label)?,
+                None,
+            )
+        };
+        Ok((s.pose, inp, cache, factor))
     }
 
     /// Velocity-level kinematics at `q` (linkage solved from the design
@@ -946,85 +1037,32 @@ impl Model {
         self.kin_from(q, None)
     }
 
-    /// Velocity-level kinematics at `q`, the linkage pose solved from `warm`.
-    fn kin_from(&self, q: &DVector<f64>, warm: Option<&Pose>) -> Result<Kin, DynamicsError> {
-        self.kin_reusing(q, warm, None)
-    }
-
-    /// Solves `J X = rhs` for the pose sensitivities with faer's LU of the
-    /// square driven Jacobian — or, given the factorisation `reuse` of a
-    /// nearby Jacobian (the derivative's neighbouring poses), by iterative
-    /// refinement on it (`X ← X + LU⁻¹ (rhs − J X)` until the residual is
-    /// at round-off), falling back to a fresh factorisation. The fresh
-    /// factorisation is stored in `factor`. Singularity shows as a
-    /// non-finite or huge solution.
-    fn sensitivities(
-        &self,
-        j: &DMatrix<f64>,
-        rhs: &DMatrix<f64>,
-        reuse: Option<&Arc<faer::linalg::solvers::PartialPivLu<f64>>>,
-        factor: &mut Option<Arc<faer::linalg::solvers::PartialPivLu<f64>>>,
-    ) -> Result<DMatrix<f64>, DynamicsError> {
-        use faer::linalg::solvers::Solve;
-        let to_f = |m: &DMatrix<f64>| faer::Mat::from_fn(m.nrows(), m.ncols(), |a, b| m[(a, b)]);
-        let from_f = |m: &faer::Mat<f64>| DMatrix::from_fn(m.nrows(), m.ncols(), |a, b| m[(a, b)]);
-        let max_abs = |m: &DMatrix<f64>| m.as_slice().iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-        if let Some(lu) = reuse {
-            let mut x = from_f(&lu.solve(to_f(rhs)));
-            for _ in 0..4 {
-                let r = rhs - j * &x;
-                let rmax = max_abs(&r);
-                if !rmax.is_finite() {
-                    break;
-                }
-                if rmax <= 1e-14 * (1.0 + max_abs(&x)) {
-                    return Ok(x);
-                }
-                x += from_f(&lu.solve(to_f(&r)));
-            }
-        }
-        let lu = to_f(j).partial_piv_lu();
-        let x = from_f(&lu.solve(to_f(rhs)));
-        let big = max_abs(&x);
-        if !big.is_finite() || big > 1e12 {
-            return Err(DynamicsError::Singular(
-                "linkage sensitivity (the driven Jacobian is singular)".into(),
-            ));
-        }
-        *factor = Some(Arc::new(lu));
-        Ok(x)
-    }
-
-    /// [`Model::kin_from`] with the sensitivity solve refined on `reuse`.
-    fn kin_reusing(
-        &self,
-        q: &DVector<f64>,
-        warm: Option<&Pose>,
-        reuse: Option<&Arc<faer::linalg::solvers::PartialPivLu<f64>>>,
-    ) -> Result<Kin, DynamicsError> {
+    /// Velocity-level kinematics at `q`: the linkage pose solved from `warm`
+    /// (the design pose when `None`), then the driven
+    /// Jacobian factorised along the solve plan's block structure
+    /// ([`SolvePlan::factor`]); the pose sensitivities (one column per
+    /// internal coordinate) come from that factor, which the
+    /// velocity-product accelerations ([`Model::velocity_products`]) reuse.
+    fn kin_from(&self, q: &DVector<f64>, warm: Option<&Warm>) -> Result<Kin, DynamicsError> {
         let n = self.n_coords();
-        let (pose, inp) = self.linkage_pose(q, warm)?;
-        // Pose sensitivities to each internal coordinate: the driven
-        // Jacobian (closure equations, then one row per driver) factorised
-        // once, one right-hand side per driver.
-        let mut factor: Option<Arc<faer::linalg::solvers::PartialPivLu<f64>>> = None;
-        let sens: Vec<DVector<f64>> = if self.n_internal == 0 {
-            Vec::new()
-        } else {
-            let j = jacobian(&self.linkage, &inp, &pose);
-            let ncons = j.nrows() - self.n_internal;
-            let rhs = DMatrix::from_fn(j.nrows(), self.n_internal, |i, k| {
-                if i == ncons + k { 1.0 } else { 0.0 }
-            });
-            let sol = if j.nrows() == j.ncols() {
-                Some(self.sensitivities(&j, &rhs, reuse, &mut factor)?)
-            } else {
-                let svd = j.svd(true, true);
-                let smax = svd.singular_values.max();
-                svd.solve(&rhs, 1e-10 * smax).ok()
+        let (pose, inp, cache, factor) = self.linkage_pose(q, warm, self.n_internal > 0)?;
+        let (sens, factor): (Vec<DVector<f64>>, _) = match factor {
+            None => (Vec::new(), None),
+            Some(f) => {
+                let x = f.sensitivities().ok_or_else(|| {
+                    DynamicsError::Singular("linkage sensitivity (the driven Jacobian)".into())
+                })?;
+                let big = x.amax();
+                if !big.is_finite() || big > 1e12 {
+                    return Err(DynamicsError::Singular(
+                        "linkage sensitivity (the driven Jacobian is singular)".into(),
+                    ));
+                }
+                (
+                    x.column_iter().map(|c| c.into_owned()).collect(),
+                    Some(Arc::new(f)),
+                )
             }
-            .ok_or_else(|| DynamicsError::Singular("linkage sensitivity".into()))?;
-            sol.column_iter().map(|c| c.into_owned()).collect()
         };
         let (yaw, roll, pitch) = (q[3], q[4], q[5]);
         let r0 = body_rotation(yaw, roll, pitch);
@@ -1032,44 +1070,39 @@ impl Model {
         let rz = body_rotation(yaw, 0.0, 0.0);
         let rzx = body_rotation(yaw, roll, 0.0);
         let e_rot = [Vector3::z(), rz * Vector3::x(), rzx * Vector3::y()];
-        // Twist Jacobian of a point `x_rel` (linkage frame) on body b:
-        // columns of velocity (3 × n) and angular velocity (3 × n).
-        let point_jac = |b: BodyId, x_rel: &Vector3<f64>| -> (DMatrix<f64>, DMatrix<f64>) {
-            let mut v = DMatrix::zeros(3, n);
-            let mut w = DMatrix::zeros(3, n);
-            let xg = r0 * x_rel;
-            for i in 0..3 {
-                v[(i, i)] = 1.0;
+        // Twist Jacobian of every linkage body, column by column: the
+        // angular velocity `w` and the velocity `v_ref` of the body point
+        // at the body origin `p₀`, so that a point at offset `y = R₀ x`
+        // from `p₀` moves at `v_ref + w × y`. Translations: `v_ref = e_i`;
+        // frame rotations: `w = e_c`; internal coordinate k:
+        // `w = R₀ δθ_k`, `v_ref = R₀ (δt_k − δθ_k × t)`.
+        let nb = self.linkage.bodies.len();
+        let mut twist = vec![(Vector3::zeros(), Vector3::zeros()); nb * n];
+        for b in 0..nb {
+            let tb = &mut twist[b * n..(b + 1) * n];
+            for (i, col) in tb.iter_mut().take(3).enumerate() {
+                col.0[i] = 1.0;
             }
             for (c, e) in e_rot.iter().enumerate() {
-                let vc = e.cross(&xg);
-                for i in 0..3 {
-                    v[(i, 3 + c)] = vc[i];
-                    w[(i, 3 + c)] = e[i];
+                tb[3 + c].1 = *e;
+            }
+            if b != 0 {
+                let t = pose.bodies[b].translation;
+                let o = 6 * (b - 1);
+                for (k, sk) in sens.iter().enumerate() {
+                    let dt = Vector3::new(sk[o], sk[o + 1], sk[o + 2]);
+                    let dth = Vector3::new(sk[o + 3], sk[o + 4], sk[o + 5]);
+                    tb[6 + k] = (r0 * (dt - dth.cross(&t)), r0 * dth);
                 }
             }
-            if b.0 != 0 {
-                let t = pose.body(b).translation;
-                for (k, s) in sens.iter().enumerate() {
-                    let o = 6 * (b.0 - 1);
-                    let dt = Vector3::new(s[o], s[o + 1], s[o + 2]);
-                    let dth = Vector3::new(s[o + 3], s[o + 4], s[o + 5]);
-                    let vr = r0 * (dt + dth.cross(&(x_rel - t)));
-                    let wr = r0 * dth;
-                    for i in 0..3 {
-                        v[(i, 6 + k)] = vr[i];
-                        w[(i, 6 + k)] = wr[i];
-                    }
-                }
-            }
-            (v, w)
-        };
-        let mut omega_jac = Vec::with_capacity(self.linkage.bodies.len());
-        let mut rotation = Vec::with_capacity(self.linkage.bodies.len());
-        for b in 0..self.linkage.bodies.len() {
-            let bp = pose.body(BodyId(b));
-            omega_jac.push(point_jac(BodyId(b), &bp.translation).1);
-            rotation.push(r0 * bp.rotation);
+        }
+        let body_twist = |b: BodyId| &twist[b.0 * n..(b.0 + 1) * n];
+        let mut omega_jac = Vec::with_capacity(nb);
+        let mut rotation = Vec::with_capacity(nb);
+        for b in 0..nb {
+            let tb = body_twist(BodyId(b));
+            omega_jac.push(DMatrix::from_fn(3, n, |i, c| tb[c].1[i]));
+            rotation.push(r0 * pose.bodies[b].rotation);
         }
         let mut inertia = Vec::with_capacity(self.bodies.len());
         let mut com = Vec::with_capacity(self.bodies.len());
@@ -1078,76 +1111,69 @@ impl Model {
             let bp = pose.body(mb.carrier);
             let rg = r0 * bp.rotation;
             let x_rel = bp.rotation * mb.com + bp.translation;
-            let (v, mut w) = point_jac(mb.carrier, &x_rel);
+            let y = r0 * x_rel;
+            let mut j = DMatrix::zeros(6, n);
+            for (c, (v_ref, w)) in body_twist(mb.carrier).iter().enumerate() {
+                let v = v_ref + w.cross(&y);
+                for i in 0..3 {
+                    j[(i, c)] = v[i];
+                    j[(3 + i, c)] = w[i];
+                }
+            }
             if let Some(wi) = mb.wheel {
                 let a = rg * self.wheels[wi].axis;
                 let c = self.spin(wi);
                 for i in 0..3 {
-                    w[(i, c)] = a[i];
+                    j[(3 + i, c)] = a[i];
                 }
             }
-            let mut j = DMatrix::zeros(6, n);
-            j.rows_mut(0, 3).copy_from(&v);
-            j.rows_mut(3, 3).copy_from(&w);
             jac.push(j);
             inertia.push(rg * mb.inertia * rg.transpose());
-            com.push(r0 * x_rel + p0);
+            com.push(y + p0);
         }
         let nw = self.wheels.len();
         let mut contact = DMatrix::zeros(3 * nw, n);
         let mut heights = Vec::with_capacity(nw);
         let mut wheel_axis = Vec::with_capacity(nw);
+        let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
         for (wi, wg) in self.wheels.iter().enumerate() {
-            let bp = pose.body(wg.carrier);
-            let rg = r0 * bp.rotation;
-            let x_rel = bp.rotation * wg.center + bp.translation;
-            let c = r0 * x_rel + p0;
-            let a = rg * wg.axis;
-            let down = -Vector3::z();
-            let inpl = down - a * down.dot(&a);
-            let len = inpl.norm();
-            if len < 1e-9 {
-                return Err(DynamicsError::Singular(format!(
-                    "wheel {wi} lies flat on the road"
-                )));
-            }
-            let d = inpl / len;
-            let rel = d * (wg.radius - wg.crown) + down * wg.crown;
-            heights.push(c.z + rel.z);
+            let WheelPlacement {
+                centre: x_rel,
+                axis: a,
+                lowest: rel,
+                height,
+            } = self.wheel_placement(wi, &pose, &r0, &p0)?;
+            heights.push(height);
             // The axis pointing to the wheel's left: its heading a × z
             // points along the body's heading.
-            let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
             wheel_axis.push(if a.cross(&Vector3::z()).dot(&heading) < 0.0 {
                 -a
             } else {
                 a
             });
-            let (v, mut w) = point_jac(wg.carrier, &x_rel);
+            // The contact point moves with the carrier and the spin.
+            let y = r0 * x_rel + rel;
             let sc = self.spin(wi);
-            for i in 0..3 {
-                w[(i, sc)] = a[i];
-            }
-            for col in 0..n {
-                let vc = Vector3::new(v[(0, col)], v[(1, col)], v[(2, col)]);
-                let wc = Vector3::new(w[(0, col)], w[(1, col)], w[(2, col)]);
-                let vp = vc + wc.cross(&rel);
+            for (c, (v_ref, w)) in body_twist(wg.carrier).iter().enumerate() {
+                let vp = v_ref + w.cross(&y);
                 for i in 0..3 {
-                    contact[(3 * wi + i, col)] = vp[i];
+                    contact[(3 * wi + i, c)] = vp[i];
                 }
+            }
+            let vs = a.cross(&rel);
+            for i in 0..3 {
+                contact[(3 * wi + i, sc)] += vs[i];
             }
         }
         let mut elem_len = Vec::with_capacity(self.elements.len());
         let mut elem_jac = DMatrix::zeros(self.elements.len(), n);
         for (ei, e) in self.elements.iter().enumerate() {
-            let mut xs = [Vector3::zeros(); 2];
-            let mut vs = Vec::with_capacity(2);
-            for (x, (b, pt)) in xs.iter_mut().zip(e.bodies.iter().zip(&e.points)) {
+            let mut ys = [Vector3::zeros(); 2];
+            for (y, (b, pt)) in ys.iter_mut().zip(e.bodies.iter().zip(&e.points)) {
                 let bp = pose.body(*b);
-                let x_rel = bp.rotation * pt + bp.translation;
-                *x = r0 * x_rel + p0;
-                vs.push(point_jac(*b, &x_rel).0);
+                *y = r0 * (bp.rotation * pt + bp.translation);
             }
-            let d = xs[1] - xs[0];
+            let d = ys[1] - ys[0];
             let l = d.norm();
             if l < 1e-9 {
                 return Err(DynamicsError::Singular(format!(
@@ -1156,9 +1182,11 @@ impl Model {
                 )));
             }
             let dir = d / l;
-            let row = (&vs[1] - &vs[0]).tr_mul(&DVector::from_column_slice(dir.as_slice()));
-            for col in 0..n {
-                elem_jac[(ei, col)] = row[col];
+            let (t0, t1) = (body_twist(e.bodies[0]), body_twist(e.bodies[1]));
+            for c in 0..n {
+                let v0 = t0[c].0 + t0[c].1.cross(&ys[0]);
+                let v1 = t1[c].0 + t1[c].1.cross(&ys[1]);
+                elem_jac[(ei, c)] = dir.dot(&(v1 - v0));
             }
             elem_len.push(l);
         }
@@ -1175,10 +1203,212 @@ impl Model {
             elem_jac,
             sens,
             factor,
+            inp,
+            cache,
             omega_jac,
             rotation,
             pose,
         })
+    }
+
+    /// The velocity-product accelerations `Ẇ u` of every mass body on tires
+    /// (`[a; α]`: centre of mass and angular, global), in closed form from
+    /// the coordinate rates `q̇ = B u`: the linkage's pose accelerations
+    /// `σ = −J⁻¹ γ` ([`velocity_terms`], factor of `kin`), carried through
+    /// the body frame's rotation (`R_z(ψ) R_x(φ) R_y(θ)`) and the heading
+    /// rotation of the x–y speeds. With `u̇ = 0`, a point `x` of a linkage
+    /// body (offset `y = R₀ x` from the body origin) accelerates at
+    /// `ψ̇ e_z × ṗ₀ + Ω̇ × y + Ω × (Ω × y) + 2 Ω × R₀ ẋ + R₀ ẍ`, with `Ω` the
+    /// frame's angular velocity, `Ω̇ = φ̇ ψ̇ e_z × e₁ + θ̇ (ψ̇ e_z + φ̇ e₁) × e₂`
+    /// its velocity-product rate and `ẍ = σ_t + σ_ω × r + ω × (ω × r)`;
+    /// bodies turn at `Ω̇ + Ω × R₀ ω + R₀ σ_ω`, wheels also at
+    /// `ϕ̇ (Ω + R₀ ω) × a` from their spin about the carried axis `a`.
+    fn velocity_products(
+        &self,
+        kin: &Kin,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+    ) -> Result<Vec<[Vector3<f64>; 2]>, DynamicsError> {
+        let nu = self.linkage.unknown_count();
+        let mut twist = DVector::zeros(nu);
+        for (k, sk) in kin.sens.iter().enumerate() {
+            if sk.len() == nu {
+                twist.axpy(qd[6 + k], sk, 1.0);
+            }
+        }
+        let sigma = match &kin.factor {
+            Some(f) => {
+                let gamma = velocity_terms(&self.linkage, &kin.inp, &kin.pose, &twist);
+                let rhs = DMatrix::from_iterator(gamma.len(), 1, gamma.iter().map(|g| -g));
+                f.solve(&rhs)
+                    .map(|x| x.column(0).into_owned())
+                    .ok_or_else(|| {
+                        DynamicsError::Singular(
+                            "linkage accelerations (the driven Jacobian)".into(),
+                        )
+                    })?
+            }
+            None => DVector::zeros(nu),
+        };
+        let body_vec = |v: &DVector<f64>, b: BodyId, at: usize| {
+            if b.0 == 0 {
+                Vector3::zeros()
+            } else {
+                let o = 6 * (b.0 - 1) + at;
+                Vector3::new(v[o], v[o + 1], v[o + 2])
+            }
+        };
+        let (yaw, roll, pitch) = (q[3], q[4], q[5]);
+        let r0 = body_rotation(yaw, roll, pitch);
+        let ez = Vector3::z();
+        let e1 = body_rotation(yaw, 0.0, 0.0) * Vector3::x();
+        let e2 = body_rotation(yaw, roll, 0.0) * Vector3::y();
+        let (yaw_rate, roll_rate, pitch_rate) = (qd[3], qd[4], qd[5]);
+        let omega0 = ez * yaw_rate + e1 * roll_rate + e2 * pitch_rate;
+        let omega0_dot = ez.cross(&e1) * (roll_rate * yaw_rate)
+            + (ez * yaw_rate + e1 * roll_rate).cross(&e2) * pitch_rate;
+        let p0_dd = ez.cross(&Vector3::new(qd[0], qd[1], qd[2])) * yaw_rate;
+        Ok(self
+            .bodies
+            .iter()
+            .map(|mb| {
+                let bp = kin.pose.body(mb.carrier);
+                let r = bp.rotation * mb.com;
+                let y = r0 * (r + bp.translation);
+                let (tv, tw) = (
+                    body_vec(&twist, mb.carrier, 0),
+                    body_vec(&twist, mb.carrier, 3),
+                );
+                let (sv, sw) = (
+                    body_vec(&sigma, mb.carrier, 0),
+                    body_vec(&sigma, mb.carrier, 3),
+                );
+                let xd = tv + tw.cross(&r);
+                let xdd = sv + sw.cross(&r) + tw.cross(&tw.cross(&r));
+                let acc = p0_dd
+                    + omega0_dot.cross(&y)
+                    + omega0.cross(&omega0.cross(&y))
+                    + omega0.cross(&(r0 * xd)) * 2.0
+                    + r0 * xdd;
+                let wb = r0 * tw;
+                let mut alpha = omega0_dot + omega0.cross(&wb) + r0 * sw;
+                if let Some(wi) = mb.wheel {
+                    let a = r0 * bp.rotation * self.wheels[wi].axis;
+                    alpha += (omega0 + wb).cross(&a) * qd[self.spin(wi)];
+                }
+                [acc, alpha]
+            })
+            .collect())
+    }
+
+    /// Wheel `wi` at a linkage pose and body placement `(R₀, p₀)`: its
+    /// centre in the linkage frame, its spin axis (global), the lowest point
+    /// of its toroidal crown relative to the centre (global) and that
+    /// point's height.
+    fn wheel_placement(
+        &self,
+        wi: usize,
+        pose: &Pose,
+        r0: &Matrix3<f64>,
+        p0: &Vector3<f64>,
+    ) -> Result<WheelPlacement, DynamicsError> {
+        let wg = &self.wheels[wi];
+        let bp = pose.body(wg.carrier);
+        let x_rel = bp.rotation * wg.center + bp.translation;
+        let c = r0 * x_rel + p0;
+        let a = r0 * bp.rotation * wg.axis;
+        let down = -Vector3::z();
+        let inpl = down - a * down.dot(&a);
+        let len = inpl.norm();
+        if len < 1e-9 {
+            return Err(DynamicsError::Singular(format!(
+                "wheel {wi} lies flat on the road"
+            )));
+        }
+        let rel = inpl / len * (wg.radius - wg.crown) + down * wg.crown;
+        Ok(WheelPlacement {
+            centre: x_rel,
+            axis: a,
+            lowest: rel,
+            height: c.z + rel.z,
+        })
+    }
+
+    /// Energy and forward speed on tires without the partial velocities:
+    /// the pose, its factor and one twist `J⁻¹ E q̇_internal` give every
+    /// body's velocity (`ṗ₀ + Ω × R₀ x + R₀ ẋ`) and angular velocity.
+    fn energy_and_speed_on_tires(
+        &self,
+        q: &DVector<f64>,
+        u: &DVector<f64>,
+        warm: Option<&Warm>,
+    ) -> Result<(f64, f64, f64), DynamicsError> {
+        let (pose, _, _, factor) = self.linkage_pose(q, warm, self.n_internal > 0)?;
+        let (yaw, roll, pitch) = (q[3], q[4], q[5]);
+        let (sy, cy) = yaw.sin_cos();
+        let p0 = Vector3::new(q[0], q[1], q[2]);
+        let p0_dot = Vector3::new(cy * u[0] - sy * u[1], sy * u[0] + cy * u[1], u[2]);
+        let r0 = body_rotation(yaw, roll, pitch);
+        let e1 = body_rotation(yaw, 0.0, 0.0) * Vector3::x();
+        let e2 = body_rotation(yaw, roll, 0.0) * Vector3::y();
+        let omega0 = Vector3::z() * u[3] + e1 * u[4] + e2 * u[5];
+        let twist = match &factor {
+            Some(f) => {
+                let rates: Vec<f64> = (0..self.n_internal).map(|k| u[6 + k]).collect();
+                f.twist(&rates).ok_or_else(|| {
+                    DynamicsError::Singular("linkage sensitivity (the driven Jacobian)".into())
+                })?
+            }
+            None => DVector::zeros(self.linkage.unknown_count()),
+        };
+        let body_twist = |b: BodyId| {
+            if b.0 == 0 {
+                (Vector3::zeros(), Vector3::zeros())
+            } else {
+                let o = 6 * (b.0 - 1);
+                (
+                    Vector3::new(twist[o], twist[o + 1], twist[o + 2]),
+                    Vector3::new(twist[o + 3], twist[o + 4], twist[o + 5]),
+                )
+            }
+        };
+        let fwd = self.forward_body()?;
+        let heading = Vector3::new(cy, sy, 0.0);
+        let (mut t, mut v, mut speed) = (0.0, 0.0, 0.0);
+        for (bi, mb) in self.bodies.iter().enumerate() {
+            let bp = pose.body(mb.carrier);
+            let r = bp.rotation * mb.com;
+            let y = r0 * (r + bp.translation);
+            let (tv, tw) = body_twist(mb.carrier);
+            let vel = p0_dot + omega0.cross(&y) + r0 * (tv + tw.cross(&r));
+            let mut om = omega0 + r0 * tw;
+            let rg = r0 * bp.rotation;
+            if let Some(wi) = mb.wheel {
+                om += rg * self.wheels[wi].axis * u[self.spin(wi)];
+            }
+            if bi == fwd {
+                speed = vel.dot(&heading);
+            }
+            let inertia = rg * mb.inertia * rg.transpose();
+            t += 0.5 * mb.mass * vel.norm_squared() + 0.5 * om.dot(&(inertia * om));
+            v += mb.mass * self.gravity * (y.z + p0.z);
+        }
+        for e in &self.elements {
+            let mut xs = [Vector3::zeros(); 2];
+            for (x, (b, pt)) in xs.iter_mut().zip(e.bodies.iter().zip(&e.points)) {
+                let bp = pose.body(*b);
+                *x = r0 * (bp.rotation * pt + bp.translation);
+            }
+            v += e.spec.force((xs[1] - xs[0]).norm(), 0.0).1;
+        }
+        for (wi, tire) in self.tires.iter().enumerate() {
+            let d = (-self.wheel_placement(wi, &pose, &r0, &p0)?.height).max(0.0);
+            v += 0.5 * tire.radial_stiffness_n_per_m() * d * d;
+        }
+        for (st, c) in &self.stops {
+            v += st.force(q[*c], 0.0).1;
+        }
+        Ok((t, v, speed))
     }
 
     /// `B(q)`, `q̇ = B u`, from the contact rows.
@@ -1235,20 +1465,9 @@ impl Model {
     fn partials_from(
         &self,
         q: &DVector<f64>,
-        warm: Option<&Pose>,
+        warm: Option<&Warm>,
     ) -> Result<Partials, DynamicsError> {
-        self.partials_reusing(q, warm, None)
-    }
-
-    /// [`Model::partials_from`] with the sensitivity solve refined on
-    /// `reuse`.
-    fn partials_reusing(
-        &self,
-        q: &DVector<f64>,
-        warm: Option<&Pose>,
-        reuse: Option<&Arc<faer::linalg::solvers::PartialPivLu<f64>>>,
-    ) -> Result<Partials, DynamicsError> {
-        let kin = self.kin_reusing(q, warm, reuse)?;
+        let kin = self.kin_from(q, warm)?;
         let b = self.b_matrix(&kin)?;
         let w = if self.has_tires() {
             // B is the identity but for the heading rotation of the x–y
@@ -1282,17 +1501,17 @@ impl Model {
     pub fn assemble_from(
         &self,
         q: &DVector<f64>,
-        warm: Option<&Pose>,
+        warm: Option<&Warm>,
     ) -> Result<DVector<f64>, DynamicsError> {
         if self.has_tires() {
             // No contact constraints: only check that the linkage solves.
-            self.kin_from(q, warm)?;
+            self.linkage_pose(q, warm, false)?;
             return Ok(q.clone());
         }
         let mut q = q.clone();
         let nw = self.wheels.len();
         let mut last = f64::INFINITY;
-        let mut warm: Option<Pose> = warm.cloned();
+        let mut warm: Option<Warm> = warm.cloned();
         for _ in 0..50 {
             let kin = self.kin_from(&q, warm.as_ref())?;
             let res = kin.heights.iter().fold(0.0_f64, |a, h| a.max(h.abs()));
@@ -1314,7 +1533,7 @@ impl Model {
             for (k, &j) in self.dependent_coords.iter().enumerate() {
                 q[j] += dq[k];
             }
-            warm = Some(kin.pose);
+            warm = Some(kin.into_warm());
         }
         Err(DynamicsError::NotAssembled(last))
     }
@@ -1367,8 +1586,8 @@ impl Model {
         u: &DVector<f64>,
         aux: &DVector<f64>,
         loads: &[Load],
-        warm: Option<&Pose>,
-    ) -> Result<(KaneRates, Pose, DVector<f64>), DynamicsError> {
+        warm: Option<&Warm>,
+    ) -> Result<(KaneRates, Warm, DVector<f64>), DynamicsError> {
         self.kane_warm(q, u, 1.0, true, Some((loads, aux)), warm)
     }
 
@@ -1642,8 +1861,8 @@ impl Model {
         gravity_scale: f64,
         directional: bool,
         applied: Option<(&[Load], &DVector<f64>)>,
-        warm: Option<&Pose>,
-    ) -> Result<(KaneRates, Pose, DVector<f64>), DynamicsError> {
+        warm: Option<&Warm>,
+    ) -> Result<(KaneRates, Warm, DVector<f64>), DynamicsError> {
         let m = self.n_speeds();
         let Partials { kin, w, b } = self.partials_from(q, warm)?;
         let qd = &b * u;
@@ -1651,20 +1870,13 @@ impl Model {
         let mut wdot_u: Vec<DVector<f64>> = vec![DVector::zeros(6); w.len()];
         let h = self.steps.partials;
         // Fourth-order central difference of `W(q + s d) u` at s = 0, step h.
+        let analytic = directional && self.has_tires();
+        // The neighbouring poses start from the first-order prediction
+        // along the pose sensitivities at q.
+        let here = (!analytic).then(|| kin.warm());
         let derivative = |d: &DVector<f64>| -> Result<Vec<DVector<f64>>, DynamicsError> {
             let at = |s: f64| -> Result<Vec<DVector<f64>>, DynamicsError> {
-                // Warm-started from the pose at q (itself solved from the
-                // design pose), so the result is still a function of (q, u).
-                let mut dpose = DVector::zeros(self.linkage.unknown_count());
-                for (k, sk) in kin.sens.iter().enumerate() {
-                    if d[6 + k] != 0.0 && sk.len() == dpose.len() {
-                        dpose += sk * d[6 + k];
-                    }
-                }
-                let guess = displaced(&kin.pose, &dpose, s);
-                let ww = self
-                    .partials_reusing(&(q + d * s), Some(&guess), kin.factor.as_ref())?
-                    .w;
+                let ww = self.partials_from(&(q + d * s), here.as_ref())?.w;
                 Ok(ww.iter().map(|x| x * u).collect())
             };
             if directional {
@@ -1680,7 +1892,14 @@ impl Model {
                 .map(|bi| (&m2[bi] - &p2[bi] + (&p1[bi] - &m1[bi]) * 8.0) / (12.0 * h))
                 .collect())
         };
-        if directional {
+        if analytic {
+            for (acc, [a, al]) in wdot_u.iter_mut().zip(self.velocity_products(&kin, q, &qd)?) {
+                for i in 0..3 {
+                    acc[i] = a[i];
+                    acc[3 + i] = al[i];
+                }
+            }
+        } else if directional {
             let mut d = DVector::zeros(q.len());
             for j in self.active_coords() {
                 d[j] = qd[j];
@@ -1707,7 +1926,7 @@ impl Model {
         // Yaw: d/dψ (W u) = e_z × (W u) for the velocity and the angular
         // velocity blocks.
         let yaw_rate = qd[Coord::Yaw as usize];
-        if yaw_rate != 0.0 {
+        if yaw_rate != 0.0 && !analytic {
             for (bi, wb) in w.iter().enumerate() {
                 let wu = wb * u;
                 for blk in [0, 3] {
@@ -1722,22 +1941,40 @@ impl Model {
         let g = Vector3::new(0.0, 0.0, -self.gravity * gravity_scale);
         let mut mm = DMatrix::zeros(m, m);
         let mut f = DVector::zeros(m);
+        // M += m W_vᵀ W_v + W_ωᵀ I W_ω and F += W_vᵀ f + W_ωᵀ τ over the
+        // columns each body moves with (a body ignores most internal
+        // coordinates and every other wheel's spin); M is symmetric.
+        // (column, W_v, W_ω, I W_ω)
+        let mut cols: Vec<(usize, [Vector3<f64>; 3])> = Vec::with_capacity(m);
         for (bi, wb) in w.iter().enumerate() {
             let mass = self.bodies[bi].mass;
             let inertia = kin.inertia[bi];
-            let wv = wb.rows(0, 3);
-            let ww = wb.rows(3, 3);
-            let iw = inertia * ww;
-            // In place (no temporaries): M += m W_vᵀ W_v + W_ωᵀ I W_ω.
-            mm.gemm_tr(mass, &wv, &wv, 1.0);
-            mm.gemm_tr(1.0, &ww, &iw, 1.0);
-            let omega: Vector3<f64> = Vector3::from_iterator((ww * u).iter().copied());
+            cols.clear();
+            let mut omega = Vector3::zeros();
+            for c in 0..m {
+                let v = Vector3::new(wb[(0, c)], wb[(1, c)], wb[(2, c)]);
+                let om = Vector3::new(wb[(3, c)], wb[(4, c)], wb[(5, c)]);
+                if v != Vector3::zeros() || om != Vector3::zeros() {
+                    omega += om * u[c];
+                    cols.push((c, [v, om, inertia * om]));
+                }
+            }
+            for (i, (a, [va, wa, _])) in cols.iter().enumerate() {
+                for (b, [vb, _, iwb]) in &cols[i..] {
+                    let x = mass * va.dot(vb) + wa.dot(iwb);
+                    mm[(*a, *b)] += x;
+                    if a != b {
+                        mm[(*b, *a)] += x;
+                    }
+                }
+            }
             let av = Vector3::new(wdot_u[bi][0], wdot_u[bi][1], wdot_u[bi][2]);
             let aw = Vector3::new(wdot_u[bi][3], wdot_u[bi][4], wdot_u[bi][5]);
             let fv = (g - av) * mass;
             let tw = -(inertia * aw) - omega.cross(&(inertia * omega));
-            f.gemv_tr(1.0, &wv, &fv, 1.0);
-            f.gemv_tr(1.0, &ww, &tw, 1.0);
+            for (c, [v, om, _]) in &cols {
+                f[*c] += v.dot(&fv) + om.dot(&tw);
+            }
         }
         let mut aux_dot = DVector::zeros(0);
         if let Some((loads, aux)) = applied {
@@ -1745,7 +1982,7 @@ impl Model {
             f += fa;
             aux_dot = ad;
         }
-        Ok(((mm, f, qd), kin.pose, aux_dot))
+        Ok(((mm, f, qd), kin.into_warm(), aux_dot))
     }
 
     /// Generalised forces (one per independent speed) of applied loads at
@@ -1784,8 +2021,11 @@ impl Model {
         &self,
         q: &DVector<f64>,
         u: &DVector<f64>,
-        warm: Option<&Pose>,
+        warm: Option<&Warm>,
     ) -> Result<(f64, f64, f64), DynamicsError> {
+        if self.has_tires() {
+            return self.energy_and_speed_on_tires(q, u, warm);
+        }
         let Partials { kin, w, .. } = self.partials_from(q, warm)?;
         let fwd = self.forward_body()?;
         let vel = &w[fwd] * u;

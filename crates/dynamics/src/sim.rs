@@ -20,10 +20,9 @@
 
 use crate::DynamicsError;
 use crate::control::{Controller, load_torque};
-use crate::model::{Load, Model};
+use crate::model::{Load, Model, Warm};
 use nalgebra::DVector;
 use std::cell::RefCell;
-use trike_kinematics::solve::Pose;
 
 /// A state of the model.
 #[derive(Debug, Clone, PartialEq)]
@@ -277,8 +276,8 @@ pub fn rates_with(
     rates_warm(model, q, u, &aux, loads, None).map(|(qd, ud, _, _)| (qd, ud))
 }
 
-/// `(q̇, u̇, aux˙)` and the linkage pose they were evaluated at.
-pub type StateRates = (DVector<f64>, DVector<f64>, DVector<f64>, Pose);
+/// `(q̇, u̇, aux˙)` and the warm start they leave for the next evaluation.
+pub type StateRates = (DVector<f64>, DVector<f64>, DVector<f64>, Warm);
 
 /// Rates of a whole state `(q̇, u̇, aux˙)` with the linkage pose solved
 /// from `warm` (the design pose when `None`); returns the pose too.
@@ -288,7 +287,7 @@ pub fn rates_warm(
     u: &DVector<f64>,
     aux: &DVector<f64>,
     loads: &[Load],
-    warm: Option<&Pose>,
+    warm: Option<&Warm>,
 ) -> Result<StateRates, DynamicsError> {
     let ((m, f, qd), pose, aux_dot) = model.kane_directional_rates(q, u, aux, loads, warm)?;
     let ud = m
@@ -537,7 +536,7 @@ fn sample(
     inputs: &[Input],
     controllers: &[&dyn Controller],
     x: &[f64],
-    warm: Option<&Pose>,
+    warm: Option<&Warm>,
 ) -> Result<Sample, DynamicsError> {
     if let Some(x) = s.q.iter().chain(s.u.iter()).find(|x| !x.is_finite()) {
         return Err(DynamicsError::NotFinite {
@@ -841,7 +840,7 @@ pub fn run_controlled(
     // The linkage pose of the last evaluation warm-starts the next pose
     // solve (a function of the run's history only, so runs stay
     // deterministic).
-    let warm: RefCell<Option<Pose>> = RefCell::new(None);
+    let warm: RefCell<Option<Warm>> = RefCell::new(None);
     let f = |t: f64, y: &DVector<f64>| -> Result<DVector<f64>, DynamicsError> {
         let (q, u, a, x) = split(y);
         let mut loads = loads_at(inputs, t);
@@ -861,17 +860,23 @@ pub fn run_controlled(
             off += n;
             loads.extend(act.loads);
         }
-        let w = warm.borrow().clone();
-        let (qd, ud, ad, pose) = rates_warm(model, &q, &u, &a, &loads, w.as_ref())?;
-        *warm.borrow_mut() = Some(pose);
+        let (qd, ud, ad, next) = rates_warm(model, &q, &u, &a, &loads, warm.borrow().as_ref())?;
+        *warm.borrow_mut() = Some(next);
         Ok(join(&qd, &ud, &ad, &xd))
     };
     // Records the sample at output `k` (returns the outcome if the run must
     // stop there).
     let push = |samples: &mut Vec<Sample>, st: State, x: &DVector<f64>| -> Option<Outcome> {
         let t_s = st.t;
-        let w = warm.borrow().clone();
-        match sample(model, st, inputs, controllers, x.as_slice(), w.as_ref()) {
+        let got = sample(
+            model,
+            st,
+            inputs,
+            controllers,
+            x.as_slice(),
+            warm.borrow().as_ref(),
+        );
+        match got {
             Ok(s) => {
                 let r = roll_of(&s.state.q);
                 samples.push(s);
@@ -901,8 +906,7 @@ pub fn run_controlled(
                     let k4 = f(t + dt, &(&y + &k3 * dt))?;
                     let y1 = &y + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
                     let (q1, u1, a1, x1) = split(&y1);
-                    let w = warm.borrow().clone();
-                    let qp = model.assemble_from(&q1, w.as_ref())?;
+                    let qp = model.assemble_from(&q1, warm.borrow().as_ref())?;
                     Ok(join(&qp, &u1, &a1, &x1))
                 })();
                 match step {
@@ -1086,8 +1090,8 @@ pub fn run_controlled(
                         }
                         // Accept: project onto the contact constraints.
                         let (q1, u1, a1, x1) = split(&y1);
-                        let w = warm.borrow().clone();
-                        match model.assemble_from(&q1, w.as_ref()) {
+                        let assembled = model.assemble_from(&q1, warm.borrow().as_ref());
+                        match assembled {
                             Ok(qp) => {
                                 let moved = (&qp - &q1).amax();
                                 y = join(&qp, &u1, &a1, &x1);

@@ -47,5 +47,7 @@
 
 pub mod clearance;
 pub mod linkage;
+mod lu;
 pub mod metrics;
+pub mod motion;
 pub mod solve;

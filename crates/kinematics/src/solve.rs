@@ -14,6 +14,8 @@
 //! equations as unknowns; otherwise the error names it.
 
 use crate::linkage::{BodyId, JointId, JointKind, Linkage, WheelId};
+use crate::lu::SmallLu;
+use crate::motion::PlanFactor;
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Unit, Vector3};
 
 /// Pose of one body: `x = rotation · p + translation`.
@@ -226,7 +228,7 @@ pub enum SolveError {
 
 /// One scalar equation: which bodies it touches and how to evaluate it.
 #[derive(Debug, Clone)]
-enum Eq {
+pub(crate) enum Eq {
     /// Component `k` of joint `j`'s constraint block.
     Joint(usize, usize),
     /// Distance constraint.
@@ -236,9 +238,10 @@ enum Eq {
 }
 
 /// Residual and gradients (w.r.t. [δt, δθ] of each of up to two bodies).
-struct Row {
-    value: f64,
-    grads: [(usize, [f64; 6]); 2],
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Row {
+    pub(crate) value: f64,
+    pub(crate) grads: [(usize, [f64; 6]); 2],
 }
 
 fn g(dt: Vector3<f64>, dth: Vector3<f64>) -> [f64; 6] {
@@ -246,7 +249,7 @@ fn g(dt: Vector3<f64>, dth: Vector3<f64>) -> [f64; 6] {
 }
 
 /// Evaluates one equation.
-fn row(l: &Linkage, pose: &Pose, inp: &PoseInput, eq: &Eq) -> Row {
+pub(crate) fn row(l: &Linkage, pose: &Pose, inp: &PoseInput, eq: &Eq) -> Row {
     let zero = Vector3::zeros();
     match *eq {
         Eq::Joint(j, k) => {
@@ -405,7 +408,7 @@ fn distance_row(pose: &Pose, bodies: [BodyId; 2], points: &[Point3<f64>; 2], len
     }
 }
 
-fn eq_name(l: &Linkage, inp: &PoseInput, eq: &Eq) -> String {
+pub(crate) fn eq_name(l: &Linkage, inp: &PoseInput, eq: &Eq) -> String {
     match *eq {
         Eq::Joint(j, k) => format!("joint {} (equation {})", l.joints[j].name, k + 1),
         Eq::Dist(d) => format!("link {} (length)", l.distances[d].name),
@@ -443,7 +446,7 @@ fn eq_bodies(l: &Linkage, inp: &PoseInput, eq: &Eq) -> Vec<usize> {
     v
 }
 
-fn all_equations(l: &Linkage, inp: &PoseInput) -> Vec<Eq> {
+pub(crate) fn all_equations(l: &Linkage, inp: &PoseInput) -> Vec<Eq> {
     let mut eqs = Vec::new();
     for (j, jt) in l.joints.iter().enumerate() {
         for k in 0..jt.kind.constraints() {
@@ -535,19 +538,21 @@ fn driver_key(d: &Driver) -> (u8, usize) {
 
 /// A closed-form placement: `child` turns about `joint` of a known `parent`.
 #[derive(Debug, Clone)]
-struct Placement {
+pub(crate) struct Placement {
     driver: usize,
     joint: usize,
     parent: usize,
-    child: usize,
+    pub(crate) child: usize,
     sign: f64,
+    /// The equations the placement satisfies (the joint's and the driver's).
+    pub(crate) eqs: Vec<usize>,
 }
 
 /// A connected set of unknown bodies with its equations.
 #[derive(Debug, Clone)]
-struct Component {
-    members: Vec<usize>,
-    eqs: Vec<usize>,
+pub(crate) struct Component {
+    pub(crate) members: Vec<usize>,
+    pub(crate) eqs: Vec<usize>,
 }
 
 /// What a solve does for a given linkage and driver structure, computed once
@@ -555,12 +560,12 @@ struct Component {
 /// placements and the components Newton solves.
 #[derive(Debug, Clone)]
 pub struct SolvePlan {
-    eqs: Vec<Eq>,
+    pub(crate) eqs: Vec<Eq>,
     keys: Vec<(u8, usize)>,
-    placements: Vec<Placement>,
+    pub(crate) placements: Vec<Placement>,
     /// Equations satisfied by the closed-form placements (checked after each solve).
     placed: Vec<usize>,
-    components: Vec<Component>,
+    pub(crate) components: Vec<Component>,
 }
 
 impl SolvePlan {
@@ -592,12 +597,16 @@ impl SolvePlan {
                     continue;
                 };
                 known[child] = true;
+                let mut own = Vec::new();
                 for (k, e) in eqs.iter().enumerate() {
                     match e {
-                        Eq::Drive(x) if *x == i => used[k] = true,
-                        Eq::Joint(jj, _) if *jj == joint.0 => used[k] = true,
+                        Eq::Drive(x) if *x == i => own.push(k),
+                        Eq::Joint(jj, _) if *jj == joint.0 => own.push(k),
                         _ => {}
                     }
+                }
+                for k in &own {
+                    used[*k] = true;
                 }
                 placements.push(Placement {
                     driver: i,
@@ -605,6 +614,7 @@ impl SolvePlan {
                     parent,
                     child,
                     sign,
+                    eqs: own,
                 });
                 progress = true;
             }
@@ -699,7 +709,7 @@ pub fn solve_pose(
 /// when convergence slows (a tenfold residual drop per step is required).
 #[derive(Debug, Clone, Default)]
 pub struct SolveCache {
-    lus: Vec<Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>>,
+    pub(crate) lus: Vec<Option<SmallLu>>,
 }
 
 /// Solves a pose with a plan made for the same driver structure.
@@ -735,6 +745,56 @@ pub fn solve_cached(
     if !plan.fits(inp) {
         return solve_pose(l, inp, warm, params, label);
     }
+    solve_inner(l, plan, cache, inp, warm, params, label, None)
+}
+
+/// [`solve_cached`], then the driven Jacobian at the solved pose factorised
+/// along the plan ([`SolvePlan::factor`]) from the equations Newton
+/// evaluated last (no extra pass over them); the factors of the Newton
+/// components replace the cached chord factors.
+pub fn solve_factored(
+    l: &Linkage,
+    plan: &SolvePlan,
+    cache: &mut SolveCache,
+    inp: &PoseInput,
+    warm: &Pose,
+    params: &SolverParams,
+    label: &str,
+) -> Result<(SolvedPose, PlanFactor), SolveError> {
+    if !plan.fits(inp) || plan.eqs.len() != all_equations(l, inp).len() {
+        return Err(SolveError::BadInput(
+            "the plan does not fit the drivers".into(),
+        ));
+    }
+    let mut rows = vec![None; plan.eqs.len()];
+    let s = solve_inner(l, plan, cache, inp, warm, params, label, Some(&mut rows))?;
+    let rows = rows
+        .into_iter()
+        .enumerate()
+        .map(|(k, r)| r.unwrap_or_else(|| row(l, &s.pose, inp, &plan.eqs[k])))
+        .collect::<Vec<_>>();
+    let f = plan.factor_rows(l, inp, &rows, params.singular_ratio, label)?;
+    for (ci, lu) in f.component_lus().enumerate() {
+        if let (Some(slot), Some(lu)) = (cache.lus.get_mut(ci), lu) {
+            *slot = Some(lu.clone());
+        }
+    }
+    Ok((s, f))
+}
+
+/// The solve of [`solve_cached`] for a plan that fits; with `keep`, the
+/// equations at the solved pose are stored there (by equation index).
+#[allow(clippy::too_many_arguments)]
+fn solve_inner(
+    l: &Linkage,
+    plan: &SolvePlan,
+    cache: &mut SolveCache,
+    inp: &PoseInput,
+    warm: &Pose,
+    params: &SolverParams,
+    label: &str,
+    mut keep: Option<&mut Vec<Option<Row>>>,
+) -> Result<SolvedPose, SolveError> {
     if warm.bodies.len() != l.bodies.len() {
         return Err(SolveError::BadInput(format!(
             "the warm start has {} body poses, the linkage {} bodies",
@@ -774,8 +834,21 @@ pub fn solve_cached(
         }
         let col = |b: usize| (local[b] != usize::MAX).then(|| local[b]);
         let mut rows: Vec<Row> = Vec::with_capacity(m);
-        let mut jac = DMatrix::<f64>::zeros(m, n);
         let mut rhs = DVector::<f64>::zeros(m);
+        // The component's Jacobian (row-major) from the rows' gradients.
+        let assemble = |rows: &[Row]| {
+            let mut jac = vec![0.0; m * n];
+            for (k, r) in rows.iter().enumerate() {
+                for (b, gr) in &r.grads {
+                    if let Some(ci) = col(*b) {
+                        for q in 0..6 {
+                            jac[k * n + 6 * ci + q] += gr[q];
+                        }
+                    }
+                }
+            }
+            jac
+        };
         let mut last_res = f64::INFINITY;
         let mut prev_res = f64::INFINITY;
         let mut lu = cache.lus[ci_comp].take();
@@ -809,6 +882,13 @@ pub fn solve_cached(
             if res < params.tolerance {
                 converged = true;
                 worst_component = worst_component.max(res);
+                if let Some(k) = keep.as_deref_mut() {
+                    for (r, &e) in rows.iter().zip(&c.eqs) {
+                        if let Some(slot) = k.get_mut(e) {
+                            *slot = Some(*r);
+                        }
+                    }
+                }
                 break;
             }
             iterations += 1;
@@ -820,46 +900,24 @@ pub fn solve_cached(
                 // Chord (modified Newton) steps: the LU factor is reused while
                 // the residual falls at least tenfold per step, and refreshed
                 // otherwise; near a warm start one factorisation usually does.
-                if lu.is_none() || res > 0.1 * prev_res || (iterations > 6 && !fresh) {
+                let stale = lu.as_ref().is_none_or(|f| f.order() != n);
+                if stale || res > 0.1 * prev_res || (iterations > 6 && !fresh) {
                     fresh = true;
-                    jac.fill(0.0);
-                    for (k, r) in rows.iter().enumerate() {
-                        for (b, gr) in &r.grads {
-                            if let Some(ci) = col(*b) {
-                                for q in 0..6 {
-                                    jac[(k, 6 * ci + q)] += gr[q];
-                                }
-                            }
-                        }
-                    }
-                    let f = jac.clone().lu();
-                    let u = f.u();
-                    let (mn, mx) = (0..n)
-                        .map(|i| u[(i, i)].abs())
-                        .fold((f64::INFINITY, 0.0_f64), |(a, b), d| (a.min(d), b.max(d)));
-                    if mn.is_nan() || mn <= params.singular_ratio * mx {
+                    let f = SmallLu::new(n, assemble(&rows));
+                    if f.is_singular(params.singular_ratio) {
                         return Err(singular());
                     }
                     lu = Some(f);
                 }
                 prev_res = res;
-                match lu.as_ref() {
-                    Some(f) if f.solve_mut(&mut rhs) => Some(rhs.clone()),
-                    _ => None,
-                }
+                lu.as_ref().map(|f| {
+                    f.solve(rhs.as_mut_slice());
+                    rhs.clone()
+                })
             } else {
                 // Overdetermined but consistent (redundant constraints): least squares.
-                jac.fill(0.0);
-                for (k, r) in rows.iter().enumerate() {
-                    for (b, gr) in &r.grads {
-                        if let Some(ci) = col(*b) {
-                            for q in 0..6 {
-                                jac[(k, 6 * ci + q)] += gr[q];
-                            }
-                        }
-                    }
-                }
-                let svd = jac.clone().svd(true, true);
+                let jac = DMatrix::from_row_slice(m, n, &assemble(&rows));
+                let svd = jac.svd(true, true);
                 let smax = svd.singular_values.max();
                 if svd.rank(params.singular_ratio * smax) < n {
                     return Err(singular());
@@ -906,7 +964,13 @@ pub fn solve_cached(
     let max_residual = plan
         .placed
         .iter()
-        .map(|k| row(l, &pose, inp, &plan.eqs[*k]).value.abs())
+        .map(|k| {
+            let r = row(l, &pose, inp, &plan.eqs[*k]);
+            if let Some(slot) = keep.as_deref_mut().and_then(|v| v.get_mut(*k)) {
+                *slot = Some(r);
+            }
+            r.value.abs()
+        })
         .fold(worst_component, f64::max);
     if max_residual.is_nan() || max_residual >= 10.0 * params.tolerance {
         return Err(SolveError::NotConverged {
@@ -925,7 +989,7 @@ pub fn solve_cached(
 
 /// Whether a pose and an input belong to this linkage (the functions below
 /// return empty results otherwise instead of indexing out of range).
-fn fits(l: &Linkage, inp: &PoseInput, pose: &Pose) -> bool {
+pub(crate) fn fits(l: &Linkage, inp: &PoseInput, pose: &Pose) -> bool {
     pose.bodies.len() == l.bodies.len() && validate_drivers(l, inp).is_ok()
 }
 

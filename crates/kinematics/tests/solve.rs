@@ -7,6 +7,7 @@ use nalgebra::{Point3, Unit, Vector3};
 use proptest::prelude::*;
 use trike_kinematics::linkage::*;
 use trike_kinematics::metrics::*;
+use trike_kinematics::motion::velocity_terms;
 use trike_kinematics::solve::*;
 
 fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
@@ -509,5 +510,98 @@ proptest! {
         if let Ok(s) = solve_pose(&l, &inp, &Pose::design(&l), &SolverParams::default(), "p") {
             prop_assert!(residuals(&l, &inp, &s.pose).into_iter().all(|r| r < 1e-9));
         }
+    }
+}
+
+/// Solved pose, its plan and the driver values of the corner (one Newton
+/// component, square) or the four-bar (a closed-form placement and an
+/// overdetermined component).
+fn planned(corner_linkage: bool, values: &[f64]) -> (Linkage, PoseInput, SolvePlan, Pose) {
+    let (l, inp) = if corner_linkage {
+        let l = Linkage::new(&corner(0.47, 0.14, false)).unwrap();
+        let inp = corner_input(&l, values[0], values[1]);
+        (l, inp)
+    } else {
+        let (l, _) = four_bar(0.1, 0.3, 0.25, 0.28, 1.0);
+        let inp = PoseInput {
+            drivers: vec![Driver::JointAngle {
+                joint: JointId(0),
+                angle_rad: values[0],
+            }],
+        };
+        (l, inp)
+    };
+    let plan = SolvePlan::new(&l, &inp, "plan").unwrap();
+    let params = SolverParams {
+        tolerance: 1e-14,
+        ..Default::default()
+    };
+    let pose = solve_planned(&l, &plan, &inp, &Pose::design(&l), &params, "plan")
+        .unwrap()
+        .pose;
+    (l, inp, plan, pose)
+}
+
+#[test]
+fn the_plan_factor_solves_the_driven_jacobian() {
+    for corner_linkage in [true, false] {
+        let (l, inp, plan, pose) = planned(corner_linkage, &[0.02, 0.004]);
+        let f = plan.factor(&l, &inp, &pose, 1e-12, "factor").unwrap();
+        let j = jacobian(&l, &inp, &pose);
+        assert_eq!((f.equations(), f.unknowns()), (j.nrows(), j.ncols()));
+        let x = f.sensitivities().unwrap();
+        for k in 0..inp.drivers.len() {
+            let dense = pose_sensitivity(&l, &inp, &pose, k).unwrap();
+            let d = (x.column(k) - &dense).amax();
+            assert!(d < 1e-12 * (1.0 + dense.amax()), "driver {k}: {d:e}");
+        }
+        // A consistent right-hand side (J times a random increment) comes
+        // back to the increment.
+        let dq = nalgebra::DVector::from_fn(j.ncols(), |i, _| ((i * 37 % 11) as f64 - 5.0) * 0.1);
+        let rhs = nalgebra::DMatrix::from_column_slice(j.nrows(), 1, (&j * &dq).as_slice());
+        let back = f.solve(&rhs).unwrap();
+        assert!(
+            (back.column(0) - &dq).amax() < 1e-11,
+            "{}",
+            (back.column(0) - &dq).amax()
+        );
+        // The wrong number of rows is refused.
+        assert!(
+            f.solve(&nalgebra::DMatrix::zeros(j.nrows() + 1, 1))
+                .is_none()
+        );
+    }
+}
+
+#[test]
+fn accelerations_from_the_velocity_terms_match_the_solved_motion() {
+    // Drivers moving at constant rates: the twists are S(s) v along the
+    // solved path, and their rate is −J⁻¹ γ(S v) (no driver acceleration).
+    for (corner_linkage, v0, rate) in [
+        (true, vec![0.01, 0.003], vec![0.7, -0.3]),
+        (false, vec![0.2], vec![1.3]),
+    ] {
+        let twist_at = |s: f64| {
+            let vals: Vec<f64> = v0.iter().zip(&rate).map(|(a, r)| a + s * r).collect();
+            let (l, inp, plan, pose) = planned(corner_linkage, &vals);
+            let f = plan.factor(&l, &inp, &pose, 1e-12, "path").unwrap();
+            let sens = f.sensitivities().unwrap();
+            let tw = &sens * nalgebra::DVector::from_column_slice(&rate);
+            (l, inp, f, pose, tw)
+        };
+        let (l, inp, f, pose, tw) = twist_at(0.0);
+        let gamma = velocity_terms(&l, &inp, &pose, &tw);
+        let rhs = nalgebra::DMatrix::from_column_slice(gamma.len(), 1, (-gamma).as_slice());
+        let acc = f.solve(&rhs).unwrap();
+        let h = 1e-4;
+        let (tp, tm) = (twist_at(h).4, twist_at(-h).4);
+        let fd = (tp - tm) / (2.0 * h);
+        let d = (acc.column(0) - &fd).amax();
+        assert!(
+            d < 1e-6 * (1.0 + fd.amax()),
+            "corner {corner_linkage}: {d:e} of {}",
+            fd.amax()
+        );
+        assert!(fd.amax() > 1e-3, "a motion with accelerations");
     }
 }

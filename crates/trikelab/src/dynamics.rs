@@ -728,6 +728,53 @@ mod tests {
     }
 
     #[test]
+    fn on_tires_the_closed_form_velocity_products_match_the_numerical_derivative() {
+        // `kane_directional` on tires takes `Ẇu` in closed form (the
+        // linkage's constraint accelerations); `kane` differentiates the
+        // partial velocities per coordinate (fourth-order differences).
+        for f in ["research_2f1r.toml", "reference_2f1r.toml"] {
+            let m = model(&trike_file(f)).unwrap();
+            let mut q = m.static_equilibrium(&DVector::zeros(m.n_coords())).unwrap();
+            q[Coord::Yaw as usize] += 0.3;
+            q[Coord::Roll as usize] += 0.15;
+            q[Coord::Pitch as usize] += 0.02;
+            for k in 0..m.n_coords() - 6 - m.n_wheels() {
+                q[6 + k] += 0.01 * (1.0 + k as f64) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            }
+            let u = DVector::from_fn(m.n_speeds(), |i, _| match i {
+                0 => 8.0,
+                1 => 0.3,
+                2 => -0.1,
+                3 => 0.4,
+                4 => 0.6,
+                5 => -0.2,
+                _ if i >= m.n_speeds() - m.n_wheels() => 27.0 + i as f64,
+                _ => 0.5 * if i % 2 == 0 { 1.0 } else { -1.0 },
+            });
+            let (m_num, f_num) = m.kane(&q, &u, 1.0).unwrap();
+            let (m_an, f_an) = m.kane_directional(&q, &u, 1.0).unwrap();
+            assert_eq!(m_num, m_an, "{f}");
+            // The velocity-product share of F: without gravity.
+            let (_, f_vp) = m.kane_directional(&q, &u, 0.0).unwrap();
+            let d = (&f_an - &f_num).amax();
+            assert!(
+                d < 1e-6 * f_vp.amax(),
+                "{f}: |ΔF| {d:e} of {:e}",
+                f_vp.amax()
+            );
+            assert!(f_vp.amax() > 1.0, "{f}: a state with velocity products");
+            // The energy on tires (body velocities from one twist, no
+            // partial velocities) has the kinetic energy ½ uᵀ M u.
+            let (t, _) = m.energy(&q, &u).unwrap();
+            let half_umu = 0.5 * u.dot(&(&m_an * &u));
+            assert!(
+                (t - half_umu).abs() < 1e-10 * t,
+                "{f}: {t} against {half_umu}"
+            );
+        }
+    }
+
+    #[test]
     fn the_trikes_on_tires_settle_to_a_static_equilibrium_and_stay_there() {
         use trike_dynamics::sim::{Outcome, Simulation, State, run};
         for f in ["research_2f1r.toml", "reference_2f1r.toml"] {

@@ -1,0 +1,144 @@
+//! Dense LU factorisation with partial pivoting for the small square blocks
+//! of the pose solve (a closed-form placement is 6 × 6, a Newton component
+//! of two bodies 12 × 12): row-major storage, in-place solves, no
+//! allocation per solve.
+
+/// `P A = L U` of a square matrix, `L` unit lower triangular, both stored
+/// in place of `A` (row-major); `piv[k]` is the row swapped with row `k` at
+/// step `k`.
+#[derive(Debug, Clone)]
+pub(crate) struct SmallLu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+    /// Smallest and largest |U_kk|.
+    pivots: (f64, f64),
+}
+
+impl SmallLu {
+    /// Factorises the row-major `n × n` matrix `a` (`a.len() == n²`).
+    pub(crate) fn new(n: usize, mut a: Vec<f64>) -> SmallLu {
+        debug_assert_eq!(a.len(), n * n);
+        let mut piv = vec![0; n];
+        let mut mn = f64::INFINITY;
+        let mut mx = 0.0_f64;
+        let mut finite = true;
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k * n + k].abs();
+            for i in k + 1..n {
+                let v = a[i * n + k].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            piv[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(k * n + j, p * n + j);
+                }
+            }
+            let d = a[k * n + k];
+            mn = mn.min(d.abs());
+            mx = mx.max(d.abs());
+            if d == 0.0 || !d.is_finite() {
+                finite &= d.is_finite();
+                continue;
+            }
+            for i in k + 1..n {
+                let l = a[i * n + k] / d;
+                a[i * n + k] = l;
+                if l != 0.0 {
+                    for j in k + 1..n {
+                        a[i * n + j] -= l * a[k * n + j];
+                    }
+                }
+            }
+        }
+        SmallLu {
+            n,
+            a,
+            piv,
+            pivots: (if finite { mn } else { f64::NAN }, mx),
+        }
+    }
+
+    /// Whether the smallest pivot is at most `ratio` times the largest (or
+    /// not a number): a singular matrix for the solver's purposes.
+    pub(crate) fn is_singular(&self, ratio: f64) -> bool {
+        let (mn, mx) = self.pivots;
+        mn.is_nan() || mn <= ratio * mx
+    }
+
+    /// Order of the matrix.
+    pub(crate) fn order(&self) -> usize {
+        self.n
+    }
+
+    /// Solves `A x = b` in place (`b.len() == n`).
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        debug_assert_eq!(b.len(), n);
+        for (k, &p) in self.piv.iter().enumerate() {
+            if p != k {
+                b.swap(k, p);
+            }
+        }
+        for i in 1..n {
+            let row = &self.a[i * n..i * n + i];
+            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+            b[i] -= s;
+        }
+        for i in (0..n).rev() {
+            let row = &self.a[i * n + i + 1..(i + 1) * n];
+            let s: f64 = row.iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+            b[i] = (b[i] - s) / self.a[i * n + i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// `A x = b` solved by the factor reproduces `b`, whatever the row
+        /// order (pivoting), for well-conditioned random matrices.
+        #[test]
+        fn solves_reproduce_the_right_hand_side(
+            n in 1usize..14,
+            seed in proptest::collection::vec(-1.0..1.0_f64, 14 * 14 + 14),
+        ) {
+            // Diagonally dominant after a row rotation: pivoting needed.
+            let mut a = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    a[i * n + j] = seed[i * 14 + j];
+                }
+                a[i * n + (i + 1) % n] += 4.0 * if i % 2 == 0 { 1.0 } else { -1.0 };
+            }
+            let b: Vec<f64> = seed[14 * 14..14 * 14 + n].to_vec();
+            let lu = SmallLu::new(n, a.clone());
+            prop_assert!(!lu.is_singular(1e-12));
+            prop_assert_eq!(lu.order(), n);
+            let mut x = b.clone();
+            lu.solve(&mut x);
+            for i in 0..n {
+                let ax: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum();
+                prop_assert!((ax - b[i]).abs() < 1e-12, "row {}: {} against {}", i, ax, b[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_singular_matrix_is_flagged() {
+        // Rank 1.
+        let a = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, -1.0, -2.0, -3.0];
+        assert!(SmallLu::new(3, a).is_singular(1e-12));
+        assert!(SmallLu::new(2, vec![f64::NAN, 1.0, 1.0, 0.0]).is_singular(1e-12));
+        assert!(!SmallLu::new(2, vec![0.0, 1.0, 1.0, 0.0]).is_singular(1e-12));
+    }
+}
