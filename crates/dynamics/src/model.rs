@@ -1550,7 +1550,9 @@ impl Model {
 
     /// Generalised mass matrix `M(q)` and force `F(q, u)` of Kane's
     /// equations `M u̇ = F` (gravity scaled by `gravity_scale`; 1 for the
-    /// model's gravity; no applied forces yet).
+    /// model's gravity; no applied forces yet), with `Ẇ u` by fourth-order
+    /// central differences of the partial velocities per coordinate
+    /// whatever the contact: the numerical reference of the closed form.
     pub fn kane(
         &self,
         q: &DVector<f64>,
@@ -1561,12 +1563,13 @@ impl Model {
             .map(|(m, f, _)| (m, f))
     }
 
-    /// [`Model::kane`] with `Ẇ u` by one second-order central difference
-    /// along `q̇` (`d/ds W(q + s q̇) u`, the largest coordinate step being
-    /// `Steps::directional`) instead of a fourth-order one per coordinate:
-    /// 2 linkage poses instead of 4 per active coordinate, but `F` is then
-    /// quadratic in `u` only to the truncation error (~1e-9 relative). Used by the time integration ([`crate::sim`]); the
-    /// linearisation keeps [`Model::kane`].
+    /// [`Model::kane`] as the time integration ([`crate::sim`]) takes it:
+    /// on tires `Ẇ u` in closed form (the linkage's constraint
+    /// accelerations at one pose); with rolling contact by one second-order central
+    /// difference along `q̇` (`d/ds W(q + s q̇) u`, the largest coordinate
+    /// step being `Steps::directional`): 2 extra linkage poses instead of 4
+    /// per active coordinate, `F` then quadratic in `u` only to the
+    /// truncation error (~1e-9 relative).
     pub fn kane_directional(
         &self,
         q: &DVector<f64>,
@@ -1592,9 +1595,10 @@ impl Model {
     }
 
     /// `M`, `F` (inertia, gravity, force elements, tires with lagged slips
-    /// `aux`, `loads`) and `q̇`, with the accurate per-coordinate `Ẇu`
-    /// (fourth order: `F` exactly quadratic in `u`), and the rates of the
-    /// lagged slips: what a linearisation needs.
+    /// `aux`, `loads`) and `q̇`, with an accurate `Ẇu` (on tires in closed
+    /// form, with rolling contact fourth-order per coordinate: `F` exactly
+    /// quadratic in `u`), and the rates of the lagged slips: what a
+    /// linearisation needs.
     pub fn full_kane(
         &self,
         q: &DVector<f64>,
@@ -1870,7 +1874,10 @@ impl Model {
         let mut wdot_u: Vec<DVector<f64>> = vec![DVector::zeros(6); w.len()];
         let h = self.steps.partials;
         // Fourth-order central difference of `W(q + s d) u` at s = 0, step h.
-        let analytic = directional && self.has_tires();
+        // On tires (B is the heading rotation only) in closed form for the
+        // time integration and the full equations; `kane` keeps the
+        // numerical derivative as the reference.
+        let analytic = self.has_tires() && (directional || applied.is_some());
         // The neighbouring poses start from the first-order prediction
         // along the pose sensitivities at q.
         let here = (!analytic).then(|| kin.warm());

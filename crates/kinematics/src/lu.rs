@@ -24,34 +24,34 @@ impl SmallLu {
         let mut mx = 0.0_f64;
         let mut finite = true;
         for k in 0..n {
-            let mut p = k;
-            let mut best = a[k * n + k].abs();
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
+            let (p, best) =
+                (k..n)
+                    .map(|i| (i, a[i * n + k].abs()))
+                    .fold(
+                        (k, -1.0_f64),
+                        |(bi, bv), (i, v)| if v > bv { (i, v) } else { (bi, bv) },
+                    );
+            let p = if best < 0.0 { k } else { p };
             piv[k] = p;
             if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
+                let (top, bottom) = a.split_at_mut(p * n);
+                top[k * n..(k + 1) * n].swap_with_slice(&mut bottom[..n]);
             }
-            let d = a[k * n + k];
+            let (top, bottom) = a.split_at_mut((k + 1) * n);
+            let pivot_row = &top[k * n..];
+            let d = pivot_row[k];
             mn = mn.min(d.abs());
             mx = mx.max(d.abs());
             if d == 0.0 || !d.is_finite() {
                 finite &= d.is_finite();
                 continue;
             }
-            for i in k + 1..n {
-                let l = a[i * n + k] / d;
-                a[i * n + k] = l;
+            for row in bottom.chunks_exact_mut(n) {
+                let l = row[k] / d;
+                row[k] = l;
                 if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
+                    for (x, y) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                        *x -= l * y;
                     }
                 }
             }
