@@ -31,7 +31,7 @@ use crate::tire::{TireInput, TireModel, TireSet};
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Vector3};
 use std::sync::Arc;
 use trike_kinematics::linkage::{BodyId, JointKind, Linkage, LinkageSpec};
-use trike_kinematics::motion::{PlanFactor, velocity_terms};
+use trike_kinematics::motion::PlanFactor;
 use trike_kinematics::solve::{
     Driver, Pose, PoseInput, SolveCache, SolvePlan, SolverParams, displaced, solve_cached,
     solve_factored,
@@ -442,8 +442,11 @@ struct Kin {
     /// Per force element: length and length rate per `q̇` (1 × n rows).
     elem_len: Vec<f64>,
     elem_jac: DMatrix<f64>,
-    /// Per linkage body: angular-velocity Jacobian (3 × n) and rotation.
-    omega_jac: Vec<DMatrix<f64>>,
+    /// Per linkage body and coordinate (body by body, `n` columns each):
+    /// the twist column `(v_ref, w)` — the velocity of the body point at
+    /// the body origin and the angular velocity per unit coordinate rate.
+    twist: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Per linkage body: rotation (global).
     rotation: Vec<Matrix3<f64>>,
     /// The linkage pose.
     pose: Pose,
@@ -459,6 +462,12 @@ struct Kin {
 }
 
 impl Kin {
+    /// Column `c` of linkage body `b`'s angular-velocity Jacobian.
+    fn omega_column(&self, b: BodyId, c: usize) -> Vector3<f64> {
+        let n = self.twist.len() / self.rotation.len().max(1);
+        self.twist[b.0 * n + c].1
+    }
+
     /// A warm start for nearby evaluations.
     fn warm(&self) -> Warm {
         Warm {
@@ -1097,13 +1106,7 @@ impl Model {
             }
         }
         let body_twist = |b: BodyId| &twist[b.0 * n..(b.0 + 1) * n];
-        let mut omega_jac = Vec::with_capacity(nb);
-        let mut rotation = Vec::with_capacity(nb);
-        for b in 0..nb {
-            let tb = body_twist(BodyId(b));
-            omega_jac.push(DMatrix::from_fn(3, n, |i, c| tb[c].1[i]));
-            rotation.push(r0 * pose.bodies[b].rotation);
-        }
+        let rotation = pose.bodies.iter().map(|bp| r0 * bp.rotation).collect();
         let mut inertia = Vec::with_capacity(self.bodies.len());
         let mut com = Vec::with_capacity(self.bodies.len());
         let mut jac = Vec::with_capacity(self.bodies.len());
@@ -1205,7 +1208,7 @@ impl Model {
             factor,
             inp,
             cache,
-            omega_jac,
+            twist,
             rotation,
             pose,
         })
@@ -1214,7 +1217,7 @@ impl Model {
     /// The velocity-product accelerations `Ẇ u` of every mass body on tires
     /// (`[a; α]`: centre of mass and angular, global), in closed form from
     /// the coordinate rates `q̇ = B u`: the linkage's pose accelerations
-    /// `σ = −J⁻¹ γ` ([`velocity_terms`], factor of `kin`), carried through
+    /// `σ = −J⁻¹ γ` ([`SolvePlan::velocity_terms`], factor of `kin`), carried through
     /// the body frame's rotation (`R_z(ψ) R_x(φ) R_y(θ)`) and the heading
     /// rotation of the x–y speeds. With `u̇ = 0`, a point `x` of a linkage
     /// body (offset `y = R₀ x` from the body origin) accelerates at
@@ -1238,7 +1241,9 @@ impl Model {
         }
         let sigma = match &kin.factor {
             Some(f) => {
-                let gamma = velocity_terms(&self.linkage, &kin.inp, &kin.pose, &twist);
+                let gamma = self
+                    .plan
+                    .velocity_terms(&self.linkage, &kin.inp, &kin.pose, &twist);
                 let rhs = DMatrix::from_iterator(gamma.len(), 1, gamma.iter().map(|g| -g));
                 f.solve(&rhs)
                     .map(|x| x.column(0).into_owned())
@@ -1686,7 +1691,9 @@ impl Model {
         loads: &[Load],
         elements: bool,
     ) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
-        let mut f = DVector::zeros(self.n_speeds());
+        // Generalised forces per coordinate rate, mapped to the speeds by
+        // `Bᵀ` once at the end.
+        let mut fq = DVector::zeros(self.n_coords());
         let mut aux_dot = DVector::zeros(if aux.is_some() { self.n_aux() } else { 0 });
         let qd = b * u;
         if elements && !self.elements.is_empty() {
@@ -1695,14 +1702,12 @@ impl Model {
             for (i, e) in self.elements.iter().enumerate() {
                 fe[i] = e.spec.force(kin.elem_len[i], ldot[i]).0;
             }
-            f += b.tr_mul(&kin.elem_jac.tr_mul(&fe));
+            fq.gemv_tr(1.0, &kin.elem_jac, &fe, 1.0);
         }
         if elements {
             for (st, c) in &self.stops {
                 let (t, _) = st.force(kin.q_internal[*c - 6], qd[*c]);
-                if t != 0.0 {
-                    f += b.row(*c).transpose() * t;
-                }
+                fq[*c] += t;
             }
         }
         if let Some(aux) = aux
@@ -1736,9 +1741,9 @@ impl Model {
                     speed_mps: speed,
                 });
                 let force = ex * out.fx_n + ey * out.fy_n + Vector3::z() * fz;
-                let force = DVector::from_column_slice(force.as_slice());
-                let moment = DVector::from_column_slice(&[0.0, 0.0, out.mz_nm]);
-                f += b.tr_mul(&(rows.tr_mul(&force) + jw.rows(3, 3).tr_mul(&moment)));
+                fq.gemv_tr(1.0, &rows, &force, 1.0);
+                // The aligning moment about the vertical.
+                fq.axpy(out.mz_nm, &jw.row(5).transpose(), 1.0);
                 let (sx, sy) = tire.relaxation_lengths(fz, speed);
                 aux_dot[2 * wi] = (-vc.dot(&ex) - speed * kappa) / sx;
                 aux_dot[2 * wi + 1] = (-vc.dot(&ey) - speed * tan_alpha) / sy;
@@ -1754,9 +1759,9 @@ impl Model {
                     let jt = &self.linkage.joints[j.0];
                     let [ba, bb] = jt.bodies;
                     let axis = kin.rotation[ba.0] * jt.axis * finite("torque", *torque_nm)?;
-                    let rel = &kin.omega_jac[bb.0] - &kin.omega_jac[ba.0];
-                    let axis = DVector::from_column_slice(axis.as_slice());
-                    f += b.transpose() * (rel.transpose() * axis);
+                    for (c, f) in fq.iter_mut().enumerate() {
+                        *f += axis.dot(&(kin.omega_column(bb, c) - kin.omega_column(ba, c)));
+                    }
                 }
                 Load::WheelTorque { wheel, torque_nm } => {
                     let wi = self
@@ -1767,13 +1772,15 @@ impl Model {
                         .ok_or_else(|| DynamicsError::UnknownWheel(wheel.clone()))?;
                     let bi = self.wheel_body(wi)?;
                     let carrier = self.wheels[wi].carrier;
-                    let rel = kin.jac[bi].rows(3, 3) - &kin.omega_jac[carrier.0];
                     let t = kin.wheel_axis[wi] * finite("wheel torque", *torque_nm)?;
-                    f += b.tr_mul(&rel.tr_mul(&DVector::from_column_slice(t.as_slice())));
+                    fq.gemv_tr(1.0, &kin.jac[bi].rows(3, 3), &t, 1.0);
+                    for (c, f) in fq.iter_mut().enumerate() {
+                        *f -= t.dot(&kin.omega_column(carrier, c));
+                    }
                 }
             }
         }
-        Ok((f, aux_dot))
+        Ok((b.tr_mul(&fq), aux_dot))
     }
 
     /// Generalised forces (one per independent speed) of the force elements

@@ -1011,7 +1011,7 @@ pub fn run_controlled(
                         let mut ys = y.clone();
                         for (j, kj) in k.iter().enumerate() {
                             if A[s][j] != 0.0 {
-                                ys += kj * (h_step * A[s][j]);
+                                ys.axpy(h_step * A[s][j], kj, 1.0);
                             }
                         }
                         if s == 6 {
@@ -1022,7 +1022,7 @@ pub fn run_controlled(
                                     let mut e = DVector::zeros(y.len());
                                     for (j, kj) in k.iter().enumerate() {
                                         if E[j] != 0.0 {
-                                            e += kj * (h_step * E[j]);
+                                            e.axpy(h_step * E[j], kj, 1.0);
                                         }
                                     }
                                     let sc =
@@ -1068,7 +1068,7 @@ pub fn run_controlled(
                         let mut r5 = DVector::zeros(y.len());
                         for (j, kj) in k.iter().enumerate() {
                             if D[j] != 0.0 {
-                                r5 += kj * (h_step * D[j]);
+                                r5.axpy(h_step * D[j], kj, 1.0);
                             }
                         }
                         while next_out <= n_out

@@ -81,7 +81,10 @@ impl SolvePlan {
         singular_ratio: f64,
         label: &str,
     ) -> Result<PlanFactor, SolveError> {
-        if !self.fits(inp) || !fits(l, inp, pose) || self.eqs.len() != all_equations(l, inp).len() {
+        if !self.fits(inp)
+            || !fits(l, inp, pose)
+            || self.eqs.len() != l.constraint_count() + inp.drivers.len()
+        {
             return Err(SolveError::BadInput(
                 "the plan, input and pose are not of one linkage".into(),
             ));
@@ -320,6 +323,33 @@ pub fn velocity_terms(
     pose: &Pose,
     twist: &DVector<f64>,
 ) -> DVector<f64> {
+    velocity_terms_of(l, inp, pose, twist, &all_equations(l, inp))
+}
+
+impl SolvePlan {
+    /// [`velocity_terms`] for an input this plan fits (its equations
+    /// listed once, in the same order); empty when the input does not fit.
+    pub fn velocity_terms(
+        &self,
+        l: &Linkage,
+        inp: &PoseInput,
+        pose: &Pose,
+        twist: &DVector<f64>,
+    ) -> DVector<f64> {
+        if !self.fits(inp) || self.eqs.len() != l.constraint_count() + inp.drivers.len() {
+            return DVector::zeros(0);
+        }
+        velocity_terms_of(l, inp, pose, twist, &self.eqs)
+    }
+}
+
+fn velocity_terms_of(
+    l: &Linkage,
+    inp: &PoseInput,
+    pose: &Pose,
+    twist: &DVector<f64>,
+    eqs: &[Eq],
+) -> DVector<f64> {
     if !fits(l, inp, pose) || twist.len() != l.unknown_count() {
         return DVector::zeros(0);
     }
@@ -351,7 +381,6 @@ pub fn velocity_terms(
         let (r, xd, xdd) = m.point(p);
         (r + m.translation, xd, xdd)
     };
-    let eqs = all_equations(l, inp);
     DVector::from_iterator(
         eqs.len(),
         eqs.iter().map(|eq| match *eq {

@@ -761,7 +761,7 @@ pub fn solve_factored(
     params: &SolverParams,
     label: &str,
 ) -> Result<(SolvedPose, PlanFactor), SolveError> {
-    if !plan.fits(inp) || plan.eqs.len() != all_equations(l, inp).len() {
+    if !plan.fits(inp) || plan.eqs.len() != l.constraint_count() + inp.drivers.len() {
         return Err(SolveError::BadInput(
             "the plan does not fit the drivers".into(),
         ));
