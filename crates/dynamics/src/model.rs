@@ -2178,7 +2178,20 @@ impl Model {
         u: &DVector<f64>,
         aux: &DVector<f64>,
     ) -> Result<Channels, DynamicsError> {
-        let kin = self.kin(q)?;
+        self.channels_from(q, u, aux, None).map(|(c, _)| c)
+    }
+
+    /// [`Model::channels`] with the linkage pose solved from `warm` (the
+    /// design pose when `None`); returns the warm start for the next
+    /// nearby state (a run's samples in order).
+    pub fn channels_from(
+        &self,
+        q: &DVector<f64>,
+        u: &DVector<f64>,
+        aux: &DVector<f64>,
+        warm: Option<&Warm>,
+    ) -> Result<(Channels, Warm), DynamicsError> {
+        let kin = self.kin_from(q, warm)?;
         let b = self.b_matrix(&kin)?;
         let qd = &b * u;
         let ldot = &kin.elem_jac * &qd;
@@ -2196,11 +2209,12 @@ impl Model {
         } else {
             Vec::new()
         };
-        Ok(Channels {
+        let ch = Channels {
             coordinate_rates: qd,
             elements,
             wheels,
-        })
+        };
+        Ok((ch, kin.into_warm()))
     }
 
     fn wheel_states_at(

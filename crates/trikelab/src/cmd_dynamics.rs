@@ -1143,12 +1143,15 @@ fn sim_csv(model: &Model, run: &Run, steer: usize) -> Result<String, String> {
         }
     }
     s.push('\n');
+    // Each row's pose is solved from the previous row's.
+    let mut warm = None;
     for x in &run.samples {
         let st = &x.state;
         let rate = |k: Option<usize>| k.map_or(0.0, |k| st.u[k]);
-        let ch = model
-            .channels(&st.q, &st.u, &st.aux)
+        let (ch, next) = model
+            .channels_from(&st.q, &st.u, &st.aux, warm.as_ref())
             .map_err(|e| format!("at t = {} s: {e}", st.t))?;
+        warm = Some(next);
         let qd = &ch.coordinate_rates;
         let _ = write!(
             s,
