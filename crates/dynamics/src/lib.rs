@@ -10,7 +10,9 @@
 //! end stops act along lines between body points or on joints, a rider's
 //! steering torque about the steering joint and drive or brake torques on
 //! the wheels. Kane's equations are evaluated numerically from the bodies
-//! ([`model`]); linearised about upright straight running in the form of
+//! ([`model`]; on tires the convective accelerations `Ẇu` in closed form
+//! from the linkage's constraint accelerations, with rolling contact by
+//! central differences); linearised about upright straight running in the form of
 //! the Whipple bicycle benchmark (Meijaard et al. 2007) extended by the
 //! force elements, or as a state space on tires, with eigenvalues,
 //! eigenvectors and named modes (faer), critical speeds and frequency

@@ -6,7 +6,10 @@
 //! dyads (shock absorbers) drop out ([`linkage`]); driven coordinates (joint
 //! angles, wheel heights, spring lengths, wheels on a tilted road) select a
 //! pose, which Newton's method finds with analytic Jacobians ([`solve`]);
-//! wheel and steering geometry is measured on the result ([`metrics`]).
+//! velocities and accelerations of a solved pose follow from the driven
+//! Jacobian factorised along the solve plan's blocks and the closed-form
+//! velocity-product terms of every equation ([`motion`]); wheel and
+//! steering geometry is measured on the result ([`metrics`]).
 //!
 //! ```
 //! use nalgebra::{Point3, Unit, Vector3};
