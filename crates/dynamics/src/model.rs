@@ -22,9 +22,13 @@
 //! and angular velocity per `u`) of body `b`,
 //! `M(q) = Σ W_bᵀ diag(m_b, I_b) W_b` and
 //! `F(q, u) = Σ W_bᵀ [m_b (g − Ẇ_v u); −I_b Ẇ_ω u − ω × I_b ω]`, so that
-//! `M u̇ = F`. `Ẇ u = Σ_j q̇_j (∂W/∂q_j) u` with `∂W/∂q_j` by a fourth-order
-//! central difference of the analytic partial velocities; `F` is therefore
-//! exactly quadratic in `u` (plus the gravity term).
+//! `M u̇ = F`. On tires `Ẇ u` is in closed form: the linkage's pose
+//! accelerations `−J⁻¹ γ` from its constraint equations
+//! (`trike_kinematics::motion`) carried through the body frame. With
+//! rolling contact, `Ẇ u = Σ_j q̇_j (∂W/∂q_j) u` with `∂W/∂q_j` by a
+//! fourth-order central difference of the analytic partial velocities
+//! (one second-order difference along `q̇` for the time integration).
+//! Either way `F` is quadratic in `u` (plus the gravity term).
 
 use crate::DynamicsError;
 use crate::tire::{TireInput, TireModel, TireSet};
@@ -328,7 +332,8 @@ pub struct Steps {
     /// m). Default 1e-3.
     pub linearisation: f64,
     /// Step of the second-order central difference along `q̇` used by the
-    /// time integration ([`Model::kane_directional`]), rad or m. Default
+    /// time integration with rolling contact ([`Model::kane_directional`];
+    /// on tires `Ẇu` is in closed form), rad or m. Default
     /// 1e-4: truncation `h²/6 ∂³W` ≈ 2e-9 relative, pose round-off
     /// 1e-13/h ≈ 1e-9.
     pub directional: f64,
@@ -443,8 +448,9 @@ struct Kin {
     elem_len: Vec<f64>,
     elem_jac: DMatrix<f64>,
     /// Per linkage body and coordinate (body by body, `n` columns each):
-    /// the twist column `(v_ref, w)` — the velocity of the body point at
-    /// the body origin and the angular velocity per unit coordinate rate.
+    /// the twist column `(v_ref, w)` — the velocity of the linkage body's
+    /// point that lies at the vehicle-body origin `p₀`, and the angular
+    /// velocity, per unit coordinate rate.
     twist: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Per linkage body: rotation (global).
     rotation: Vec<Matrix3<f64>>,
@@ -500,13 +506,6 @@ pub struct Warm {
     q_internal: Vec<f64>,
     sens: Vec<DVector<f64>>,
     cache: SolveCache,
-}
-
-impl Warm {
-    /// The linkage pose.
-    pub fn pose(&self) -> &Pose {
-        &self.pose
-    }
 }
 
 fn finite(what: &str, x: f64) -> Result<f64, DynamicsError> {
@@ -1244,6 +1243,11 @@ impl Model {
                 let gamma = self
                     .plan
                     .velocity_terms(&self.linkage, &kin.inp, &kin.pose, &twist);
+                if gamma.len() != f.equations() {
+                    return Err(DynamicsError::InvalidOption(
+                        "the linkage drivers do not fit the model's solve plan".into(),
+                    ));
+                }
                 let rhs = DMatrix::from_iterator(gamma.len(), 1, gamma.iter().map(|g| -g));
                 f.solve(&rhs)
                     .map(|x| x.column(0).into_owned())
@@ -1360,9 +1364,15 @@ impl Model {
         let twist = match &factor {
             Some(f) => {
                 let rates: Vec<f64> = (0..self.n_internal).map(|k| u[6 + k]).collect();
-                f.twist(&rates).ok_or_else(|| {
-                    DynamicsError::Singular("linkage sensitivity (the driven Jacobian)".into())
-                })?
+                f.twist(&rates)
+                    .filter(|t| {
+                        t.iter().all(|x| x.is_finite()) && t.amax() <= 1e12 * (1.0 + u.amax())
+                    })
+                    .ok_or_else(|| {
+                        DynamicsError::Singular(
+                            "linkage twist (the driven Jacobian is singular)".into(),
+                        )
+                    })?
             }
             None => DVector::zeros(self.linkage.unknown_count()),
         };
@@ -1568,7 +1578,8 @@ impl Model {
             .map(|(m, f, _)| (m, f))
     }
 
-    /// [`Model::kane`] as the time integration ([`crate::sim`]) takes it:
+    /// [`Model::kane`] as the time integration ([`crate::sim`]) takes it
+    /// (the name is the rolling-contact method's):
     /// on tires `Ẇ u` in closed form (the linkage's constraint
     /// accelerations at one pose); with rolling contact by one second-order central
     /// difference along `q̇` (`d/ds W(q + s q̇) u`, the largest coordinate
@@ -1862,9 +1873,10 @@ impl Model {
     }
 
     /// [`Model::kane_with`] with the linkage pose solved from `warm` (the
-    /// design pose when `None`); returns the pose too. The pose solutions
-    /// of the derivative are warm-started from the first-order prediction
-    /// along the pose sensitivities.
+    /// design pose when `None`); returns the warm start it leaves for the
+    /// next nearby evaluation. The numerical derivative's neighbouring
+    /// poses start from the first-order prediction along the pose
+    /// sensitivities.
     fn kane_warm(
         &self,
         q: &DVector<f64>,

@@ -280,7 +280,8 @@ pub fn rates_with(
 pub type StateRates = (DVector<f64>, DVector<f64>, DVector<f64>, Warm);
 
 /// Rates of a whole state `(q̇, u̇, aux˙)` with the linkage pose solved
-/// from `warm` (the design pose when `None`); returns the pose too.
+/// from `warm` (the design pose when `None`); returns the warm start for
+/// the next nearby evaluation too.
 pub fn rates_warm(
     model: &Model,
     q: &DVector<f64>,
@@ -289,7 +290,7 @@ pub fn rates_warm(
     loads: &[Load],
     warm: Option<&Warm>,
 ) -> Result<StateRates, DynamicsError> {
-    let ((m, f, qd), pose, aux_dot) = model.kane_directional_rates(q, u, aux, loads, warm)?;
+    let ((m, f, qd), next, aux_dot) = model.kane_directional_rates(q, u, aux, loads, warm)?;
     let ud = m
         .cholesky()
         .ok_or_else(|| DynamicsError::Singular("generalised mass not positive definite".into()))?
@@ -305,7 +306,7 @@ pub fn rates_warm(
             value: *x,
         });
     }
-    Ok((qd, ud, aux_dot, pose))
+    Ok((qd, ud, aux_dot, next))
 }
 
 /// [`rates_with`] without applied loads (force elements included).

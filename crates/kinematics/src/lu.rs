@@ -56,6 +56,8 @@ impl SmallLu {
                 }
             }
         }
+        // A non-finite entry anywhere in L or U makes every solve useless.
+        finite &= a.iter().all(|x| x.is_finite());
         SmallLu {
             n,
             a,
@@ -64,8 +66,9 @@ impl SmallLu {
         }
     }
 
-    /// Whether the smallest pivot is at most `ratio` times the largest (or
-    /// not a number): a singular matrix for the solver's purposes.
+    /// Whether the smallest pivot is at most `ratio` times the largest, or
+    /// the factors hold a non-finite number: a singular matrix for the
+    /// solver's purposes.
     pub(crate) fn is_singular(&self, ratio: f64) -> bool {
         let (mn, mx) = self.pivots;
         mn.is_nan() || mn <= ratio * mx
@@ -118,7 +121,7 @@ mod tests {
                 for j in 0..n {
                     a[i * n + j] = seed[i * 14 + j];
                 }
-                a[i * n + (i + 1) % n] += 4.0 * if i % 2 == 0 { 1.0 } else { -1.0 };
+                a[i * n + (i + 1) % n] += 2.0 * n as f64 * if i % 2 == 0 { 1.0 } else { -1.0 };
             }
             let b: Vec<f64> = seed[14 * 14..14 * 14 + n].to_vec();
             let lu = SmallLu::new(n, a.clone());
@@ -128,7 +131,7 @@ mod tests {
             lu.solve(&mut x);
             for i in 0..n {
                 let ax: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum();
-                prop_assert!((ax - b[i]).abs() < 1e-12, "row {}: {} against {}", i, ax, b[i]);
+                prop_assert!((ax - b[i]).abs() < 1e-12 * (1.0 + 2.0 * n as f64), "row {}: {} against {}", i, ax, b[i]);
             }
         }
     }
@@ -139,6 +142,7 @@ mod tests {
         let a = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, -1.0, -2.0, -3.0];
         assert!(SmallLu::new(3, a).is_singular(1e-12));
         assert!(SmallLu::new(2, vec![f64::NAN, 1.0, 1.0, 0.0]).is_singular(1e-12));
+        assert!(SmallLu::new(2, vec![1.0, f64::NAN, 0.0, 1.0]).is_singular(1e-12));
         assert!(!SmallLu::new(2, vec![0.0, 1.0, 1.0, 0.0]).is_singular(1e-12));
     }
 }

@@ -81,10 +81,7 @@ impl SolvePlan {
         singular_ratio: f64,
         label: &str,
     ) -> Result<PlanFactor, SolveError> {
-        if !self.fits(inp)
-            || !fits(l, inp, pose)
-            || self.eqs.len() != l.constraint_count() + inp.drivers.len()
-        {
+        if !self.matches(l, inp) || !fits(l, inp, pose) {
             return Err(SolveError::BadInput(
                 "the plan, input and pose are not of one linkage".into(),
             ));
@@ -141,6 +138,9 @@ impl SolvePlan {
                 }
                 BlockSolver::Lu(lu)
             } else {
+                if jac.iter().any(|x| !x.is_finite()) {
+                    return Err(singular());
+                }
                 let svd = DMatrix::from_row_slice(m, n, &jac).svd(true, true);
                 let cut = singular_ratio * svd.singular_values.max();
                 if svd.rank(cut) < n {
@@ -336,7 +336,7 @@ impl SolvePlan {
         pose: &Pose,
         twist: &DVector<f64>,
     ) -> DVector<f64> {
-        if !self.fits(inp) || self.eqs.len() != l.constraint_count() + inp.drivers.len() {
+        if !self.matches(l, inp) {
             return DVector::zeros(0);
         }
         velocity_terms_of(l, inp, pose, twist, &self.eqs)

@@ -408,7 +408,7 @@ fn distance_row(pose: &Pose, bodies: [BodyId; 2], points: &[Point3<f64>; 2], len
     }
 }
 
-pub(crate) fn eq_name(l: &Linkage, inp: &PoseInput, eq: &Eq) -> String {
+fn eq_name(l: &Linkage, inp: &PoseInput, eq: &Eq) -> String {
     match *eq {
         Eq::Joint(j, k) => format!("joint {} (equation {})", l.joints[j].name, k + 1),
         Eq::Dist(d) => format!("link {} (length)", l.distances[d].name),
@@ -560,6 +560,8 @@ pub(crate) struct Component {
 /// placements and the components Newton solves.
 #[derive(Debug, Clone)]
 pub struct SolvePlan {
+    /// The linkage the plan was made for.
+    shape: PlanShape,
     pub(crate) eqs: Vec<Eq>,
     keys: Vec<(u8, usize)>,
     pub(crate) placements: Vec<Placement>,
@@ -663,8 +665,17 @@ impl SolvePlan {
             }
             components.push(Component { members, eqs: ceqs });
         }
-        let placed = (0..eqs.len()).filter(|k| used[*k]).collect();
+        // Checked after each solve: the placements' own equations and any
+        // equation no component solves (a redundant constraint among ground
+        // and placed bodies).
+        let in_component: Vec<bool> = (0..eqs.len())
+            .map(|k| components.iter().any(|c| c.eqs.contains(&k)))
+            .collect();
+        let placed = (0..eqs.len())
+            .filter(|k| used[*k] || !in_component[*k])
+            .collect();
         Ok(SolvePlan {
+            shape: PlanShape::of(l),
             eqs,
             keys: inp.drivers.iter().map(driver_key).collect(),
             placements,
@@ -681,6 +692,54 @@ impl SolvePlan {
                 .iter()
                 .zip(&inp.drivers)
                 .all(|(k, d)| *k == driver_key(d))
+    }
+
+    /// Whether this plan was made for `l` (its bodies, joints and distance
+    /// constraints) and applies to `inp`.
+    pub fn matches(&self, l: &Linkage, inp: &PoseInput) -> bool {
+        self.fits(inp) && self.shape.is_of(l)
+    }
+}
+
+/// The structure of a linkage a plan indexes into.
+#[derive(Debug, Clone, PartialEq)]
+struct PlanShape {
+    bodies: usize,
+    joints: Vec<(JointKind, [usize; 2])>,
+    distances: Vec<[usize; 2]>,
+}
+
+impl PlanShape {
+    fn of(l: &Linkage) -> PlanShape {
+        PlanShape {
+            bodies: l.bodies.len(),
+            joints: l
+                .joints
+                .iter()
+                .map(|j| (j.kind, [j.bodies[0].0, j.bodies[1].0]))
+                .collect(),
+            distances: l
+                .distances
+                .iter()
+                .map(|d| [d.bodies[0].0, d.bodies[1].0])
+                .collect(),
+        }
+    }
+
+    fn is_of(&self, l: &Linkage) -> bool {
+        self.bodies == l.bodies.len()
+            && self.joints.len() == l.joints.len()
+            && self.distances.len() == l.distances.len()
+            && self
+                .joints
+                .iter()
+                .zip(&l.joints)
+                .all(|((k, b), j)| *k == j.kind && b[0] == j.bodies[0].0 && b[1] == j.bodies[1].0)
+            && self
+                .distances
+                .iter()
+                .zip(&l.distances)
+                .all(|(b, d)| b[0] == d.bodies[0].0 && b[1] == d.bodies[1].0)
     }
 }
 
@@ -742,7 +801,7 @@ pub fn solve_cached(
     params: &SolverParams,
     label: &str,
 ) -> Result<SolvedPose, SolveError> {
-    if !plan.fits(inp) {
+    if !plan.matches(l, inp) {
         return solve_pose(l, inp, warm, params, label);
     }
     solve_inner(l, plan, cache, inp, warm, params, label, None)
@@ -761,10 +820,18 @@ pub fn solve_factored(
     params: &SolverParams,
     label: &str,
 ) -> Result<(SolvedPose, PlanFactor), SolveError> {
-    if !plan.fits(inp) || plan.eqs.len() != l.constraint_count() + inp.drivers.len() {
-        return Err(SolveError::BadInput(
-            "the plan does not fit the drivers".into(),
-        ));
+    if !plan.matches(l, inp) {
+        // As `solve_cached`: a plan of another structure is replaced.
+        let fresh = SolvePlan::new(l, inp, label)?;
+        return solve_factored(
+            l,
+            &fresh,
+            &mut SolveCache::default(),
+            inp,
+            warm,
+            params,
+            label,
+        );
     }
     let mut rows = vec![None; plan.eqs.len()];
     let s = solve_inner(l, plan, cache, inp, warm, params, label, Some(&mut rows))?;
@@ -917,6 +984,9 @@ fn solve_inner(
             } else {
                 // Overdetermined but consistent (redundant constraints): least squares.
                 let jac = DMatrix::from_row_slice(m, n, &assemble(&rows));
+                if jac.iter().any(|x| !x.is_finite()) {
+                    return Err(singular());
+                }
                 let svd = jac.svd(true, true);
                 let smax = svd.singular_values.max();
                 if svd.rank(params.singular_ratio * smax) < n {

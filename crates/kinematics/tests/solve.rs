@@ -605,3 +605,37 @@ fn accelerations_from_the_velocity_terms_match_the_solved_motion() {
         assert!(fd.amax() > 1e-3, "a motion with accelerations");
     }
 }
+
+#[test]
+fn a_plan_of_another_linkage_is_refused_not_followed() {
+    // The four-bar's plan (crank angle driven) on the corner, whose joint 0
+    // is also a revolute: the driver keys fit, the structure does not.
+    let (fb, _) = four_bar(0.1, 0.3, 0.25, 0.28, 1.0);
+    let inp = PoseInput {
+        drivers: vec![Driver::JointAngle {
+            joint: JointId(0),
+            angle_rad: 0.0,
+        }],
+    };
+    let plan = SolvePlan::new(&fb, &inp, "four-bar").unwrap();
+    let corner_l = Linkage::new(&corner(0.47, 0.14, false)).unwrap();
+    let pose = Pose::design(&corner_l);
+    assert!(plan.fits(&inp) && !plan.matches(&corner_l, &inp));
+    assert!(matches!(
+        plan.factor(&corner_l, &inp, &pose, 1e-12, "x"),
+        Err(SolveError::BadInput(_))
+    ));
+    let twist = nalgebra::DVector::zeros(corner_l.unknown_count());
+    assert_eq!(plan.velocity_terms(&corner_l, &inp, &pose, &twist).len(), 0);
+    // Solving with it re-plans for the corner, which one driver cannot pose.
+    let r = solve_factored(
+        &corner_l,
+        &plan,
+        &mut SolveCache::default(),
+        &inp,
+        &pose,
+        &SolverParams::default(),
+        "x",
+    );
+    assert!(matches!(r, Err(SolveError::Count { .. })), "{r:?}");
+}
