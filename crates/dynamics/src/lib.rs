@@ -160,4 +160,14 @@ pub enum DynamicsError {
     /// An option of a computation is out of range.
     #[error("invalid option: {0}")]
     InvalidOption(String),
+    /// A state vector of the wrong length for the model.
+    #[error("{what} has {got} entries; the model has {expected}")]
+    WrongLength {
+        /// Which vector (coordinates, speeds, tire states).
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The model's.
+        expected: usize,
+    },
 }

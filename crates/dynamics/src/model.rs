@@ -918,6 +918,7 @@ impl Model {
     /// evaluation needed); with rolling contact [`Model::forward_speed`]
     /// (the last wheel's centre along the heading).
     pub fn heading_speed(&self, q: &DVector<f64>, u: &DVector<f64>) -> Result<f64, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         if self.has_tires() {
             return u.get(Coord::X as usize).copied().ok_or_else(|| {
                 DynamicsError::InvalidOption(format!(
@@ -970,6 +971,24 @@ impl Model {
         Coord::Roll as usize..6 + self.n_internal
     }
 
+    /// A state vector's length against the model's.
+    fn check_len(
+        &self,
+        what: &'static str,
+        x: &DVector<f64>,
+        expected: usize,
+    ) -> Result<(), DynamicsError> {
+        if x.len() == expected {
+            Ok(())
+        } else {
+            Err(DynamicsError::WrongLength {
+                what,
+                got: x.len(),
+                expected,
+            })
+        }
+    }
+
     /// The linkage pose at `q`: Newton (chord steps on `warm`'s factors)
     /// from `warm`'s pose moved to first order along its sensitivities, or
     /// from the design pose when `None`. Returns the factors it ends with
@@ -981,6 +1000,7 @@ impl Model {
         warm: Option<&Warm>,
         factored: bool,
     ) -> Result<LinkagePose, DynamicsError> {
+        self.check_len("the coordinates q", q, self.n_coords())?;
         let drivers = self
             .drivers
             .iter()
@@ -1559,6 +1579,7 @@ impl Model {
         q: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Result<DVector<f64>, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         let kin = self.kin(q)?;
         Ok(self.b_matrix(&kin)? * u)
     }
@@ -1815,6 +1836,7 @@ impl Model {
         q: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Result<Vec<[f64; 3]>, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         let kin = self.kin(q)?;
         let b = self.b_matrix(&kin)?;
         let ldot = &kin.elem_jac * (&b * u);
@@ -1886,6 +1908,7 @@ impl Model {
         applied: Option<(&[Load], &DVector<f64>)>,
         warm: Option<&Warm>,
     ) -> Result<(KaneRates, Warm, DVector<f64>), DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         let m = self.n_speeds();
         let Partials { kin, w, b } = self.partials_from(q, warm)?;
         let qd = &b * u;
@@ -2049,6 +2072,7 @@ impl Model {
         u: &DVector<f64>,
         warm: Option<&Warm>,
     ) -> Result<(f64, f64, f64), DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         if self.has_tires() {
             return self.energy_and_speed_on_tires(q, u, warm);
         }
@@ -2133,6 +2157,7 @@ impl Model {
     /// `(cos ψ, sin ψ, 0)`. It equals `v` of [`Model::forward_speeds`] in
     /// upright straight running.
     pub fn forward_speed(&self, q: &DVector<f64>, u: &DVector<f64>) -> Result<f64, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         self.energy_and_speed(q, u).map(|(_, _, v)| v)
     }
 
@@ -2144,6 +2169,7 @@ impl Model {
         q: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Result<DVector<f64>, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         let mut out = DVector::zeros(self.n_aux());
         if !self.has_tires() {
             return Ok(out);
@@ -2170,6 +2196,7 @@ impl Model {
         u: &DVector<f64>,
         aux: &DVector<f64>,
     ) -> Result<Vec<WheelState>, DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         if !self.has_tires() || aux.len() != self.n_aux() {
             return Err(DynamicsError::InvalidOption(
                 "wheel states need a vehicle on tires and its lagged slips".into(),
@@ -2203,6 +2230,7 @@ impl Model {
         aux: &DVector<f64>,
         warm: Option<&Warm>,
     ) -> Result<(Channels, Warm), DynamicsError> {
+        self.check_len("the speeds u", u, self.n_speeds())?;
         let kin = self.kin_from(q, warm)?;
         let b = self.b_matrix(&kin)?;
         let qd = &b * u;

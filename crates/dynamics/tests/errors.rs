@@ -129,3 +129,33 @@ fn generalised_mass_is_symmetric_positive_definite_off_design() {
     assert!((&mass - mass.transpose()).amax() < 1e-12 * mass.amax());
     assert!(mass.cholesky().is_some());
 }
+
+#[test]
+fn states_of_the_wrong_length_are_typed_errors() {
+    use trike_dynamics::sim::{Simulation, State, run};
+    let m = Model::new(&spec()).unwrap();
+    let q = DVector::zeros(m.n_coords());
+    let u = DVector::zeros(m.n_speeds());
+    let short_q = DVector::zeros(m.n_coords() - 1);
+    let long_u = DVector::zeros(m.n_speeds() + 2);
+    let is_length = |e: DynamicsError, what: &str| match e {
+        DynamicsError::WrongLength { what: w, .. } => assert!(w.contains(what), "{w}"),
+        other => panic!("{other}"),
+    };
+    is_length(m.kane(&short_q, &u, 1.0).unwrap_err(), "coordinates");
+    is_length(m.kane(&q, &long_u, 1.0).unwrap_err(), "speeds");
+    is_length(m.energy(&q, &long_u).unwrap_err(), "speeds");
+    is_length(m.coordinate_rates(&short_q, &u).unwrap_err(), "coordinates");
+    is_length(m.assemble(&short_q).unwrap_err(), "coordinates");
+    let e = m.forward_speed(&q, &long_u).unwrap_err();
+    assert!(e.to_string().contains("entries; the model has"), "{e}");
+    assert!(
+        run(
+            &m,
+            &State::new(0.0, q.clone(), long_u),
+            &[],
+            &Simulation::default()
+        )
+        .is_err()
+    );
+}
