@@ -1838,17 +1838,8 @@ impl Model {
     ) -> Result<Vec<[f64; 3]>, DynamicsError> {
         self.check_len("the speeds u", u, self.n_speeds())?;
         let kin = self.kin(q)?;
-        let b = self.b_matrix(&kin)?;
-        let ldot = &kin.elem_jac * (&b * u);
-        Ok(self
-            .elements
-            .iter()
-            .enumerate()
-            .map(|(i, e)| {
-                let (l, r) = (kin.elem_len[i], ldot[i]);
-                [l, r, e.spec.force(l, r).0]
-            })
-            .collect())
+        let qd = self.b_matrix(&kin)? * u;
+        Ok(self.element_rows(&kin, &qd))
     }
 
     /// Length rate of each force element per independent speed at `q`
@@ -2207,6 +2198,20 @@ impl Model {
         self.wheel_states_at(&kin, &qd, aux)
     }
 
+    /// `[length, rate, force]` of every force element at `kin` moving at
+    /// `q̇`.
+    fn element_rows(&self, kin: &Kin, qd: &DVector<f64>) -> Vec<[f64; 3]> {
+        let ldot = &kin.elem_jac * qd;
+        self.elements
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let (l, r) = (kin.elem_len[i], ldot[i]);
+                [l, r, e.spec.force(l, r).0]
+            })
+            .collect()
+    }
+
     /// The output channels of a state from one kinematics evaluation:
     /// coordinate rates [`Model::coordinate_rates`], force elements
     /// [`Model::element_states`] and, on tires, [`Model::wheel_states`]
@@ -2234,16 +2239,7 @@ impl Model {
         let kin = self.kin_from(q, warm)?;
         let b = self.b_matrix(&kin)?;
         let qd = &b * u;
-        let ldot = &kin.elem_jac * &qd;
-        let elements = self
-            .elements
-            .iter()
-            .enumerate()
-            .map(|(i, e)| {
-                let (l, r) = (kin.elem_len[i], ldot[i]);
-                [l, r, e.spec.force(l, r).0]
-            })
-            .collect();
+        let elements = self.element_rows(&kin, &qd);
         let wheels = if self.has_tires() && aux.len() == self.n_aux() {
             self.wheel_states_at(&kin, &qd, aux)?
         } else {

@@ -28,10 +28,11 @@
 //! Everything is in closed form; a unit test checks each equation type
 //! against second differences of the residuals.
 
-use crate::linkage::{JointKind, Linkage};
+use crate::linkage::Linkage;
 use crate::lu::SmallLu;
 use crate::solve::{
-    Component, Driver, Eq, Pose, PoseInput, Row, SolveError, SolvePlan, all_equations, fits, row,
+    Component, Driver, Eq, JointEquation, Pose, PoseInput, Row, SolveError, SolvePlan,
+    all_equations, fits, joint_equation, row,
 };
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3};
 
@@ -401,23 +402,10 @@ fn velocity_terms_of(
                 let slide = |w: &Vector3<f64>| {
                     slide_gamma(at(a, &jt.at.coords), at(b, &jt.at.coords), ma.dir(w))
                 };
-                match (jt.kind, k) {
-                    (JointKind::Spherical | JointKind::Revolute | JointKind::Universal, 0..=2) => {
-                        point(k)
-                    }
-                    (JointKind::Revolute, 3) | (JointKind::Cylindrical, 0) => {
-                        dot(&jt.perp1, &jt.axis)
-                    }
-                    (JointKind::Revolute, 4) | (JointKind::Cylindrical, 1) => {
-                        dot(&jt.perp2, &jt.axis)
-                    }
-                    (JointKind::Universal, 3) => dot(&jt.axis, &jt.axis2),
-                    (JointKind::Prismatic, 0) => dot(&jt.perp1, &jt.axis),
-                    (JointKind::Prismatic, 1) => dot(&jt.perp2, &jt.axis),
-                    (JointKind::Prismatic, 2) => dot(&jt.perp1, &jt.perp2),
-                    (JointKind::Prismatic, 3) | (JointKind::Cylindrical, 2) => slide(&jt.perp1),
-                    (JointKind::Prismatic, _) | (JointKind::Cylindrical, _) => slide(&jt.perp2),
-                    _ => point(k.min(2)),
+                match joint_equation(jt, k) {
+                    JointEquation::Point(k) => point(k),
+                    JointEquation::Dot(u, v) => dot(u, v),
+                    JointEquation::Slide(w) => slide(w),
                 }
             }
             Eq::Dist(d) => {
@@ -485,7 +473,7 @@ fn velocity_terms_of(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::linkage::{JointId, JointSpec, LinkageSpec, WheelId, WheelSpec};
+    use crate::linkage::{JointId, JointKind, JointSpec, LinkageSpec, WheelId, WheelSpec};
     use crate::solve::{BodyPose, displaced};
     use nalgebra::{Point3, Rotation3, Unit};
     use proptest::prelude::*;

@@ -13,7 +13,7 @@
 //! that are solved one by one. Each component must have as many independent
 //! equations as unknowns; otherwise the error names it.
 
-use crate::linkage::{BodyId, JointId, JointKind, Linkage, WheelId};
+use crate::linkage::{BodyId, Joint, JointId, JointKind, Linkage, WheelId};
 use crate::lu::SmallLu;
 use crate::motion::PlanFactor;
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Unit, Vector3};
@@ -248,6 +248,34 @@ fn g(dt: Vector3<f64>, dth: Vector3<f64>) -> [f64; 6] {
     [dt.x, dt.y, dt.z, dth.x, dth.y, dth.z]
 }
 
+/// What equation `k` of a joint's block constrains (shared by the
+/// residuals and their velocity-product terms, `crate::motion`).
+pub(crate) enum JointEquation<'a> {
+    /// Component `k` of the joint point's separation, `(x_a − x_b)·e_k`.
+    Point(usize),
+    /// `(R_a u)·(R_b v)`.
+    Dot(&'a Vector3<f64>, &'a Vector3<f64>),
+    /// `(x_b − x_a)·(R_a w)`.
+    Slide(&'a Vector3<f64>),
+}
+
+/// The equation `k` of joint `jt`.
+pub(crate) fn joint_equation(jt: &Joint, k: usize) -> JointEquation<'_> {
+    use JointEquation::{Dot, Point, Slide};
+    match (jt.kind, k) {
+        (JointKind::Spherical | JointKind::Revolute | JointKind::Universal, 0..=2) => Point(k),
+        (JointKind::Revolute, 3) | (JointKind::Cylindrical, 0) => Dot(&jt.perp1, &jt.axis),
+        (JointKind::Revolute, 4) | (JointKind::Cylindrical, 1) => Dot(&jt.perp2, &jt.axis),
+        (JointKind::Universal, 3) => Dot(&jt.axis, &jt.axis2),
+        (JointKind::Prismatic, 0) => Dot(&jt.perp1, &jt.axis),
+        (JointKind::Prismatic, 1) => Dot(&jt.perp2, &jt.axis),
+        (JointKind::Prismatic, 2) => Dot(&jt.perp1, &jt.perp2),
+        (JointKind::Prismatic, 3) | (JointKind::Cylindrical, 2) => Slide(&jt.perp1),
+        (JointKind::Prismatic, _) | (JointKind::Cylindrical, _) => Slide(&jt.perp2),
+        _ => Point(k.min(2)),
+    }
+}
+
 /// Evaluates one equation.
 pub(crate) fn row(l: &Linkage, pose: &Pose, inp: &PoseInput, eq: &Eq) -> Row {
     let zero = Vector3::zeros();
@@ -288,23 +316,10 @@ pub(crate) fn row(l: &Linkage, pose: &Pose, inp: &PoseInput, eq: &Eq) -> Row {
                     ],
                 }
             };
-            match (jt.kind, k) {
-                (JointKind::Spherical | JointKind::Revolute | JointKind::Universal, 0..=2) => {
-                    point_rows(k)
-                }
-                (JointKind::Revolute, 3) | (JointKind::Cylindrical, 0) => {
-                    dot_row(&jt.perp1, &jt.axis)
-                }
-                (JointKind::Revolute, 4) | (JointKind::Cylindrical, 1) => {
-                    dot_row(&jt.perp2, &jt.axis)
-                }
-                (JointKind::Universal, 3) => dot_row(&jt.axis, &jt.axis2),
-                (JointKind::Prismatic, 0) => dot_row(&jt.perp1, &jt.axis),
-                (JointKind::Prismatic, 1) => dot_row(&jt.perp2, &jt.axis),
-                (JointKind::Prismatic, 2) => dot_row(&jt.perp1, &jt.perp2),
-                (JointKind::Prismatic, 3) | (JointKind::Cylindrical, 2) => slide_row(&jt.perp1),
-                (JointKind::Prismatic, _) | (JointKind::Cylindrical, _) => slide_row(&jt.perp2),
-                _ => point_rows(k.min(2)),
+            match joint_equation(jt, k) {
+                JointEquation::Point(k) => point_rows(k),
+                JointEquation::Dot(u, v) => dot_row(u, v),
+                JointEquation::Slide(w) => slide_row(w),
             }
         }
         Eq::Dist(d) => {
