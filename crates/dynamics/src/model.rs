@@ -111,6 +111,8 @@ pub struct ModelSpec {
 /// An elastic end stop on a joint that carries an internal coordinate:
 /// beyond `[min, max]` a restoring torque (force, for a slide)
 /// `−k (θ − max)` or `k (min − θ)` with damping `−c θ̇` while engaged.
+/// With `min == max` it is a bushing, always engaged: a linear
+/// spring-damper `−k (θ − min) − c θ̇` centred on `min`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointStop {
     /// Joint name (one of the model's internal coordinates).
@@ -128,6 +130,10 @@ pub struct JointStop {
 impl JointStop {
     /// Generalised force and stored energy at coordinate `x` and rate `xd`.
     pub fn force(&self, x: f64, xd: f64) -> (f64, f64) {
+        if self.min == self.max {
+            let d = x - self.min;
+            return (-self.rate * d - self.damping * xd, 0.5 * self.rate * d * d);
+        }
         if x > self.max {
             let d = x - self.max;
             (-self.rate * d - self.damping * xd, 0.5 * self.rate * d * d)
@@ -794,9 +800,9 @@ impl Model {
                     });
                 }
             }
-            if finite("stop limit", st.min)? >= finite("stop limit", st.max)? {
+            if finite("stop limit", st.min)? > finite("stop limit", st.max)? {
                 return Err(DynamicsError::InvalidOption(format!(
-                    "joint stop on `{}`: min {} is not below max {}",
+                    "joint stop on `{}`: min {} is above max {}",
                     st.joint, st.min, st.max
                 )));
             }

@@ -2450,6 +2450,52 @@ mod trim_tests {
 mod trim_research_tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+    /// The co-link finding of issue 15: without centring the research
+    /// co-link runs onto its ±5° stop in a turn and the trims give up near
+    /// 12° of lean; a centring bushing (5 N·m/deg, 0.0035 N·m·s/deg) holds
+    /// it and the trims reach about 20° (where the front linkage, as
+    /// reconstructed, stops assembling: docs/vehicles.md).
+    #[test]
+    #[ignore = "Newton on the research trike: run in release"]
+    fn a_colink_bushing_lets_the_research_trike_trim_to_20_degrees() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let text = std::fs::read_to_string(dir.join("vehicles/research_2f1r.toml")).unwrap();
+        let tires = format!("\"{}/", dir.display());
+        let with = text.replace("\"../", &tires).replacen(
+            "\n[rear]\n",
+            "\n[[front.bushings]]\njoint = \"colink_pivot\"\nrate_nm_per_deg = 5\ndamping_nms_per_deg = 0.0035\n\n[rear]\n",
+            1,
+        );
+        let f = std::env::temp_dir().join(format!("trikelab_bushing_{}.toml", std::process::id()));
+        std::fs::write(&f, with).unwrap();
+        let plain = dir.join("vehicles/research_2f1r.toml");
+        let trim = |file: &std::path::Path| {
+            crate::cli::run_args(&[
+                "trim",
+                file.to_str().unwrap(),
+                "--speed",
+                "30km/h",
+                "--radius",
+                "20",
+                "--format",
+                "json",
+            ])
+        };
+        let (code, _, err) = trim(&plain);
+        assert_ne!(
+            code, 0,
+            "the plain research trike now trims at 30 km/h on 20 m: {err}"
+        );
+        let (code, out, err) = trim(&f);
+        let _ = std::fs::remove_file(&f);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let roll = j["trims"][0]["roll_deg"].as_f64().unwrap();
+        let v: f64 = 30.0 / 3.6;
+        let kinematic = (v * v / (9.81 * 20.0)).atan().to_degrees();
+        assert!(roll < -kinematic && roll > -30.0, "{roll} vs {kinematic}");
+    }
+
     #[test]
     #[ignore = "Newton on the research trike: run in release"]
     fn the_research_trike_trims_on_a_20_m_circle() {

@@ -186,6 +186,30 @@ pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
             }
         }
     }
+    // `[[*.bushings]]`: centring spring-dampers about the design position
+    // (a joint stop with `min == max`, always engaged). A bushing on a
+    // joint that carries no internal coordinate acts on nothing: an error.
+    for s in v.sections() {
+        for b in &s.bushings {
+            let carries = coordinates.iter().any(|c| match c {
+                InternalCoordinate::JointAngle { joint }
+                | InternalCoordinate::JointSlide { joint } => joint == &b.joint,
+            });
+            if !carries {
+                return Err(format!(
+                    "bushing on `{}`: the joint is not one of the dynamics model's coordinates (it moves only as the others make it), so a bushing there is not modelled; put it on a joint that moves independently",
+                    b.joint
+                ));
+            }
+            joint_stops.push(trike_dynamics::model::JointStop {
+                joint: b.joint.clone(),
+                min: 0.0,
+                max: 0.0,
+                rate: b.rate,
+                damping: b.damping,
+            });
+        }
+    }
     Ok(ModelSpec {
         linkage,
         masses,
@@ -569,6 +593,100 @@ mod tests {
         let p = DMatrix::from_fn(2, 2, |i, j| paper[i][j].as_f64().unwrap());
         let t = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, -1.0]));
         (&t * ours * &t - &p).amax() / p.amax()
+    }
+
+    /// The research vehicle with `extra` TOML before its `[rear]` table.
+    fn research_with(extra: &str) -> Result<Vehicle, crate::spec::SpecError> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/research_2f1r.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\n[rear]\n"));
+        let text = text.replacen("\n[rear]\n", &format!("\n{extra}\n[rear]\n"), 1);
+        crate::spec::parse_str(&text, &path)
+    }
+
+    #[test]
+    fn a_bushing_is_a_centring_spring_damper_on_its_joint() {
+        let v = research_with(
+            "[[front.bushings]]\njoint = \"colink_pivot\"\nrate_nm_per_deg = 5\ndamping_nms_per_deg = 0.0035\n",
+        )
+        .unwrap();
+        let spec = model_spec(&v).unwrap();
+        let b = spec
+            .joint_stops
+            .iter()
+            .find(|s| s.joint == "colink_pivot" && s.min == s.max)
+            .unwrap();
+        let per_deg = 180.0 / std::f64::consts::PI;
+        assert!((b.rate - 5.0 * per_deg).abs() < 1e-9, "{}", b.rate);
+        assert!(
+            (b.damping - 0.0035 * per_deg).abs() < 1e-12,
+            "{}",
+            b.damping
+        );
+        // Linear about the design angle, engaged at every angle (the design
+        // angle included, where the linearisation is taken), its energy the
+        // spring's.
+        for x in [-0.1, 0.0, 1e-12, 0.2] {
+            let (f, e) = b.force(x, 0.3);
+            assert!((f + b.rate * x + b.damping * 0.3).abs() < 1e-12);
+            assert!((e - 0.5 * b.rate * x * x).abs() < 1e-12);
+        }
+        // The co-link's ±5° stop is still there, beside it.
+        assert!(
+            spec.joint_stops
+                .iter()
+                .any(|s| s.joint == "colink_pivot" && s.min < s.max)
+        );
+        // And the model takes it: the static equilibrium stands.
+        assert!(model(&v).is_ok());
+    }
+
+    #[test]
+    fn bad_bushings_are_errors_that_name_the_key_and_the_joint() {
+        let b = |body: &str| format!("[[front.bushings]]\n{body}\n");
+        for (extra, needles) in [
+            (
+                b("joint = \"nope\"\nrate_nm_per_deg = 1"),
+                vec!["front.bushings[0].joint", "unknown joint `nope`"],
+            ),
+            (
+                b("joint = \"colink_pivot\""),
+                vec!["front.bushings[0]", "neither rate nor damping"],
+            ),
+            (
+                b("joint = \"colink_pivot\"\nrate_nm_per_deg = -1"),
+                vec!["front.bushings[0].rate_nm_per_deg"],
+            ),
+            (
+                b("joint = \"colink_pivot\"\nrate_n_per_mm = 1"),
+                vec!["give its bushing as rate_nm_per_deg and damping_nms_per_deg"],
+            ),
+            (
+                b("joint = \"upper_ball_l\"\nrate_nm_per_deg = 1"),
+                vec!["bushings apply to revolute and prismatic joints"],
+            ),
+            (
+                b("joint = \"colink_pivot\"\nstiffness = 1"),
+                vec!["stiffness"],
+            ),
+        ] {
+            let e = match research_with(&extra) {
+                Ok(_) => panic!("accepted: {extra}"),
+                Err(e) => e.to_string(),
+            };
+            for n in needles {
+                assert!(e.contains(n), "{extra}: `{n}` not in\n{e}");
+            }
+        }
+        // A joint that moves only as the others make it: no coordinate of
+        // the model, so nothing for a bushing to act on.
+        let v = research_with(&b("joint = \"lca_pivot_l\"\nrate_nm_per_deg = 1")).unwrap();
+        let e = model_spec(&v).unwrap_err();
+        assert!(
+            e.contains("lca_pivot_l") && e.contains("not one of the dynamics model"),
+            "{e}"
+        );
     }
 
     #[test]

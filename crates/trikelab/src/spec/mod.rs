@@ -115,6 +115,8 @@ pub struct Section {
     pub steering: Option<Steering>,
     /// Joint motion limits.
     pub limits: Vec<Limit>,
+    /// Centring bushings on joints.
+    pub bushings: Vec<Bushing>,
 }
 
 impl Section {
@@ -286,6 +288,19 @@ pub struct Limit {
     pub min: f64,
     /// Upper bound.
     pub max: f64,
+    /// Reason.
+    pub reason: String,
+}
+
+/// A centring spring-damper on a joint, about its design position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bushing {
+    /// Joint.
+    pub joint: String,
+    /// Rate, N·m/rad (N/m for a prismatic joint).
+    pub rate: f64,
+    /// Damping, N·m·s/rad (N·s/m).
+    pub damping: f64,
     /// Reason.
     pub reason: String,
 }

@@ -295,6 +295,26 @@ pub struct RawLimit {
     pub reason: String,
 }
 
+/// `[[front.bushings]]`: a centring spring-damper on a joint (a rubber
+/// bushing), acting about the design position.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBushing {
+    /// Joint.
+    pub joint: String,
+    /// Torsional rate, N·m/deg (revolute).
+    pub rate_nm_per_deg: Option<f64>,
+    /// Torsional damping, N·m·s/deg (revolute).
+    pub damping_nms_per_deg: Option<f64>,
+    /// Rate, N/mm (prismatic).
+    pub rate_n_per_mm: Option<f64>,
+    /// Damping, N·s/mm (prismatic).
+    pub damping_ns_per_mm: Option<f64>,
+    /// Why it is there, where its numbers come from.
+    #[serde(default)]
+    pub reason: String,
+}
+
 /// Section: `[front]` or `[rear]`.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -324,6 +344,9 @@ pub struct RawSection {
     /// Joint motion limits.
     #[serde(default)]
     pub limits: Vec<RawLimit>,
+    /// Centring bushings on joints.
+    #[serde(default)]
+    pub bushings: Vec<RawBushing>,
 }
 
 /// Inertia tensor components about the centre of mass, vehicle axes, kg·m².

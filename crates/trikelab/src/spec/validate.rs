@@ -1297,6 +1297,84 @@ impl Validator<'_, '_> {
                 ),
             }
         }
+        let mut bushings = Vec::new();
+        for (i, b) in sec.bushings.iter().enumerate() {
+            let p = base.key("bushings").index(i);
+            let Some(j) = joints.iter().find(|j| j.name == b.joint) else {
+                self.err(
+                    ProblemKind::Reference,
+                    p.key("joint"),
+                    format!("unknown joint `{}`", b.joint),
+                );
+                continue;
+            };
+            let (rate, damping, scale, names, units) = match j.kind {
+                JointKind::Revolute => (
+                    b.rate_nm_per_deg,
+                    b.damping_nms_per_deg,
+                    180.0 / std::f64::consts::PI,
+                    ["rate_nm_per_deg", "damping_nms_per_deg"],
+                    ["N·m/deg", "N·m·s/deg"],
+                ),
+                JointKind::Prismatic => (
+                    b.rate_n_per_mm,
+                    b.damping_ns_per_mm,
+                    1.0 / MM,
+                    ["rate_n_per_mm", "damping_ns_per_mm"],
+                    ["N/mm", "N·s/mm"],
+                ),
+                k => {
+                    self.err(
+                        ProblemKind::Value,
+                        p.key("joint"),
+                        format!(
+                            "bushings apply to revolute and prismatic joints; `{}` is {k}",
+                            j.name
+                        ),
+                    );
+                    continue;
+                }
+            };
+            let wrong = if j.kind == JointKind::Revolute {
+                b.rate_n_per_mm.is_some() || b.damping_ns_per_mm.is_some()
+            } else {
+                b.rate_nm_per_deg.is_some() || b.damping_nms_per_deg.is_some()
+            };
+            if wrong {
+                self.err(
+                    ProblemKind::Schema,
+                    p.clone(),
+                    format!(
+                        "joint `{}` is {}: give its bushing as {} and {}",
+                        j.name, j.kind, names[0], names[1]
+                    ),
+                );
+                continue;
+            }
+            let rate = rate.map_or(0.0, |x| {
+                self.num(&p.key(names[0]), x, Rule::NonNegative, units[0])
+            });
+            let damping = damping.map_or(0.0, |x| {
+                self.num(&p.key(names[1]), x, Rule::NonNegative, units[1])
+            });
+            if rate == 0.0 && damping == 0.0 {
+                self.err(
+                    ProblemKind::Value,
+                    p.clone(),
+                    format!(
+                        "bushing on `{}` has neither rate nor damping: give {} or {}",
+                        j.name, names[0], names[1]
+                    ),
+                );
+                continue;
+            }
+            bushings.push(Bushing {
+                joint: j.name.clone(),
+                rate: rate * scale,
+                damping: damping * scale,
+                reason: b.reason.clone(),
+            });
+        }
         Section {
             id,
             hardpoints: points,
@@ -1308,6 +1386,7 @@ impl Validator<'_, '_> {
             stroke_m: stroke,
             steering,
             limits,
+            bushings,
         }
     }
 
@@ -1531,5 +1610,6 @@ fn empty_section(id: SectionId) -> Section {
         stroke_m: None,
         steering: None,
         limits: Vec::new(),
+        bushings: Vec::new(),
     }
 }
