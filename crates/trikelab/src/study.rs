@@ -987,7 +987,8 @@ pub fn plan(study: &Study, dir: &Path) -> Result<Plan, String> {
 /// Runs the trials of shard `shard` of `shards` (trial k when
 /// `(k − 1) mod shards = shard`) that no journal of `dir` holds yet, on
 /// `threads` threads, appending each to this shard's journal as it
-/// finishes. `progress` gets one line per finished trial, written from
+/// finishes (the last trials, once fewer are left than threads, run
+/// their route speeds in parallel too). `progress` gets one line per finished trial, written from
 /// the calling thread as the workers report.
 pub fn run_shard(
     study: &Study,
@@ -1045,7 +1046,15 @@ pub fn run_shard(
                         }
                     };
                     let t0 = std::time::Instant::now();
-                    let trial = run_trial(study, dir, k + 1, &levels);
+                    // The last trials, when fewer are left than workers,
+                    // run their route speeds on every thread: the others
+                    // would idle (results do not depend on it).
+                    let inner = if total - i < threads.max(1) {
+                        threads.max(1)
+                    } else {
+                        1
+                    };
+                    let trial = run_trial_with(study, dir, k + 1, &levels, inner);
                     let line = match serde_json::to_string(&trial) {
                         Ok(l) => l,
                         Err(e) => {
