@@ -177,6 +177,29 @@ pub enum DynamicsError {
         /// Iterations made.
         iterations: usize,
     },
+    /// Continuation from straight running found steady turns only up to
+    /// a lateral acceleration below the one asked for: the turn asked
+    /// for lies beyond a limit of the vehicle, named in `why`.
+    #[error(
+        "no steady turn at {:.1} km/h on the {radius_m} m circle ({:.2} m/s²): the steady turns end at {reached_lateral_accel_mps2:.2} m/s² and {:.1}° of roll, where {why}",
+        speed_mps * 3.6,
+        speed_mps * speed_mps / radius_m.abs(),
+        reached_roll_rad.to_degrees().abs()
+    )]
+    NoSteadyTurn {
+        /// Speed asked for, m/s.
+        speed_mps: f64,
+        /// Radius asked for, m.
+        radius_m: f64,
+        /// Largest lateral acceleration reached (magnitude), m/s².
+        reached_lateral_accel_mps2: f64,
+        /// Roll at the last steady turn found, rad.
+        reached_roll_rad: f64,
+        /// Why the continuation stopped there: a motion limit reached
+        /// (named), a saturated tire (named), the linkage not assembling,
+        /// or Newton finding no steady state.
+        why: String,
+    },
     /// An option of a computation is out of range.
     #[error("invalid option: {0}")]
     InvalidOption(String),

@@ -82,7 +82,13 @@ const CONTINUATION_STEP_MPS2: f64 = 1.0;
 /// from it — by continuation in
 /// curvature from straight running at the same speed (the static
 /// equilibrium), in steps of at most 1 m/s² of lateral acceleration,
-/// each trim starting from the previous one.
+/// each trim starting from the previous one; a step that fails is halved
+/// down to 1/64 of that. When even the smallest step fails, the turn
+/// asked for lies beyond the vehicle's limit:
+/// [`DynamicsError::NoSteadyTurn`] gives the lateral acceleration and
+/// roll of the last steady turn found and why it ends there (a joint
+/// stop engaged, a tire saturated, the linkage not assembling, or Newton
+/// stalling).
 pub fn steady_turn(
     model: &Model,
     spec: &TurnSpec,
@@ -105,16 +111,106 @@ pub fn steady_turn(
     };
     let mut t = newton_turn(model, &straight, None)?;
     let mut iterations = t.iterations;
-    for k in 1..=steps {
+    // Continuation in curvature, κ = λ/R with λ from 0 to 1: a step that
+    // fails is halved (down to 1/64 of the first), one that succeeds lets
+    // the next grow back; the last steady turn found is the limit.
+    let first = 1.0 / steps as f64;
+    let (mut lam, mut dlam) = (0.0_f64, first);
+    while lam < 1.0 {
+        let next = (lam + dlam).min(1.0);
         let step = TurnSpec {
-            radius_m: spec.radius_m * steps as f64 / k as f64,
+            radius_m: spec.radius_m / next,
             ..spec.clone()
         };
-        t = newton_turn(model, &step, Some(&t))?;
-        iterations += t.iterations;
+        match newton_turn(model, &step, Some(&t)) {
+            Ok(tn) => {
+                iterations += tn.iterations;
+                t = tn;
+                lam = next;
+                dlam = (2.0 * dlam).min(first);
+            }
+            Err(_) if dlam > first / 64.0 => dlam *= 0.5,
+            Err(e) => return Err(turn_limit(model, spec, &t, &e)),
+        }
     }
     t.iterations = iterations;
     Ok(t)
+}
+
+/// Side-slip step of the saturation test, rad.
+const SATURATION_PROBE_RAD: f64 = 1e-4;
+/// A tire counts as saturated when its lateral force grows with slip at
+/// less than this fraction of its cornering stiffness at zero slip.
+const SATURATION_FRACTION: f64 = 0.05;
+
+/// The error for a turn beyond the last steady turn `t` found on the way
+/// to `spec`, with the reason read off `t` and the failure `e` of the
+/// next step: a joint stop engaged, a tire saturated, the linkage not
+/// assembling, or Newton stalling.
+fn turn_limit(model: &Model, spec: &TurnSpec, t: &Trim, e: &DynamicsError) -> DynamicsError {
+    let mut why = Vec::new();
+    for (joint, x, limit) in model.engaged_stops(&t.q) {
+        why.push(format!(
+            "joint `{joint}` is on its motion limit ({:.1}°, limit {:.1}°)",
+            x.to_degrees(),
+            limit.to_degrees()
+        ));
+    }
+    why.extend(saturated_tires(model, t));
+    match e {
+        DynamicsError::Solve(s) => why.push(format!("the linkage does not assemble beyond ({s})")),
+        DynamicsError::NoSteadyState { residual, .. } if why.is_empty() => why.push(format!(
+            "Newton finds no steady state a little further (generalised force {residual:.3e} left)"
+        )),
+        DynamicsError::NoSteadyState { .. } => {}
+        other => why.push(format!("the next step fails: {other}")),
+    }
+    DynamicsError::NoSteadyTurn {
+        speed_mps: spec.speed_mps,
+        radius_m: spec.radius_m,
+        reached_lateral_accel_mps2: t.lateral_accel_mps2.abs(),
+        reached_roll_rad: t.roll_rad,
+        why: why.join("; "),
+    }
+}
+
+/// The tires of `t` whose lateral force has stopped growing with slip:
+/// `∂F_y/∂α` at the trim's slip below [`SATURATION_FRACTION`] of its
+/// value at zero slip (same load, camber and longitudinal slip).
+fn saturated_tires(model: &Model, t: &Trim) -> Vec<String> {
+    let nw = model.n_wheels();
+    if model.n_aux() != 2 * nw || t.aux.len() != 2 * nw {
+        return Vec::new();
+    }
+    let fy = |aux: &DVector<f64>, w: usize| {
+        model
+            .wheel_states(&t.q, &t.u, aux)
+            .ok()
+            .and_then(|ws| ws.get(w).map(|s| s.fy_n))
+    };
+    let mut out = Vec::new();
+    for w in 0..nw {
+        let slope_at = |tan_alpha: f64| {
+            let mut a = t.aux.clone();
+            a[2 * w + 1] = tan_alpha - SATURATION_PROBE_RAD;
+            let lo = fy(&a, w)?;
+            a[2 * w + 1] = tan_alpha + SATURATION_PROBE_RAD;
+            let hi = fy(&a, w)?;
+            Some((hi - lo) / (2.0 * SATURATION_PROBE_RAD))
+        };
+        let alpha = t.aux[2 * w + 1];
+        if let (Some(s), Some(s0)) = (slope_at(alpha), slope_at(0.0))
+            && s0 != 0.0
+            && s / s0 < SATURATION_FRACTION
+        {
+            out.push(format!(
+                "tire of `{}` is saturated (side slip {:.1}°: its lateral force no longer grows with slip)",
+                t.wheels.get(w).map_or("?", |s| s.wheel.as_str()),
+                alpha.atan().to_degrees()
+            ));
+        }
+    }
+    out
 }
 
 /// Damped quasi-Newton on the steady-turn equations from `guess` (or

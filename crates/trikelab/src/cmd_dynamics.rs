@@ -2342,7 +2342,8 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
                     match trim_modes(&l, &trim, &spec) {
                         Ok(m) => m,
                         Err(e) => {
-                            failed = Some(format!("at {v} km/h: linearisation: {e}"));
+                            failed =
+                                Some(format!("no steady turn at {v} km/h: linearisation: {e}"));
                             break;
                         }
                     }
@@ -2355,8 +2356,12 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
                     modes,
                 });
             }
+            Err(e @ trike_dynamics::DynamicsError::NoSteadyTurn { .. }) => {
+                failed = Some(e.to_string());
+                break;
+            }
             Err(e) => {
-                failed = Some(format!("at {v} km/h: {e}"));
+                failed = Some(format!("no steady turn at {v} km/h: {e}"));
                 break;
             }
         }
@@ -2421,7 +2426,7 @@ pub fn run_trim(a: &TrimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     };
     ok &= out.write_all(text.as_bytes()).is_ok();
     if let Some(f) = failed {
-        let _ = writeln!(err, "{}: error: no steady turn {f}", a.file.display());
+        let _ = writeln!(err, "{}: error: {f}", a.file.display());
         return EXIT_INVALID;
     }
     if ok { 0 } else { EXIT_INVALID }
@@ -2449,6 +2454,50 @@ mod trim_tests {
 #[cfg(test)]
 mod trim_research_tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    /// A turn beyond the vehicle's limit is a typed error that says where
+    /// the steady turns end and why (the research co-link on its stop),
+    /// the same for a left and a right turn. The continuation subdivides
+    /// its steps, so it gets to the limit.
+    #[test]
+    #[ignore = "Newton on both trikes: run in release"]
+    fn a_turn_beyond_the_limit_says_where_and_why() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles");
+        let model = |f: &str| {
+            let v = crate::spec::load(&dir.join(f)).unwrap();
+            crate::dynamics::model_with_elements(&v).unwrap().0
+        };
+        let spec = |kmh: f64, r: f64, steer: &str| trike_dynamics::trim::TurnSpec {
+            speed_mps: kmh / 3.6,
+            radius_m: r,
+            steer_joint: steer.into(),
+            drive_wheel: "rear".into(),
+        };
+        let m = model("research_2f1r.toml");
+        let e = trike_dynamics::trim::steady_turn(&m, &spec(30.0, 20.0, "steer_pivot"), None)
+            .unwrap_err();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2: a,
+            ref why,
+            ..
+        } = e
+        else {
+            panic!("{e}")
+        };
+        assert!((1.4..2.0).contains(&a), "{e}");
+        assert!(why.contains("`colink_pivot` is on its motion limit"), "{e}");
+        // The same turn to the right: the same limit, mirrored.
+        let e2 = trike_dynamics::trim::steady_turn(&m, &spec(30.0, -20.0, "steer_pivot"), None)
+            .unwrap_err();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2: a2,
+            ..
+        } = e2
+        else {
+            panic!("{e2}")
+        };
+        assert!((a - a2).abs() < 1e-6 * a, "{a} vs {a2}");
+    }
 
     /// The co-link finding of issue 15: without centring the research
     /// co-link runs onto its ±5° stop in a turn and the trims give up near
