@@ -37,6 +37,7 @@
 //! (a subgraph of a planar graph is planar).
 
 use crate::graph::{MAX_VERTICES, SimpleGraph};
+use crate::kernel;
 use std::collections::HashSet;
 
 /// Largest N the atlas enumerates.
@@ -67,6 +68,41 @@ pub struct AtlasRequest {
     pub planar_only: bool,
     /// Worker threads (0 is taken as 1). The result does not depend on it.
     pub threads: usize,
+    /// Smallest link degree allowed (values ≤ 2 allow every chain; 3 or more
+    /// excludes binary links).
+    pub min_degree: usize,
+    /// Largest link degree allowed (`None`: no bound; at least 2).
+    pub max_degree: Option<usize>,
+    /// Which part of the atlas to list ([`Shard::FULL`]: all of it).
+    pub shard: Shard,
+}
+
+/// Part `index` of `count` of an atlas: the shards `0/count … (count−1)/count`
+/// list disjoint runs of the atlas whose concatenation, in index order, is
+/// the full atlas (same chains, same order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shard {
+    /// Index of this part, `0 ≤ index < count`.
+    pub index: usize,
+    /// Number of parts (≥ 1).
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole atlas.
+    pub const FULL: Shard = Shard { index: 0, count: 1 };
+}
+
+/// Progress of an enumeration, reported to the callback of
+/// [`enumerate_graphs_with_progress`] after each kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Kernels (units of work) of this request processed so far.
+    pub done: usize,
+    /// Kernels of this request (this shard) in all.
+    pub total: usize,
+    /// Chains found so far.
+    pub chains: usize,
 }
 
 impl AtlasRequest {
@@ -79,6 +115,9 @@ impl AtlasRequest {
             fractionated: false,
             planar_only: false,
             threads: 1,
+            min_degree: 0,
+            max_degree: None,
+            shard: Shard::FULL,
         }
     }
 
@@ -109,6 +148,22 @@ impl AtlasRequest {
     /// The same request on `threads` threads.
     pub fn with_threads(self, threads: usize) -> Self {
         AtlasRequest { threads, ..self }
+    }
+
+    /// The same request with links of degree at least `min_degree`.
+    pub fn with_min_degree(self, min_degree: usize) -> Self {
+        AtlasRequest { min_degree, ..self }
+    }
+
+    /// The same request with links of degree at most `max_degree` (`None`:
+    /// unbounded).
+    pub fn with_max_degree(self, max_degree: Option<usize>) -> Self {
+        AtlasRequest { max_degree, ..self }
+    }
+
+    /// The same request restricted to one shard.
+    pub fn with_shard(self, shard: Shard) -> Self {
+        AtlasRequest { shard, ..self }
     }
 }
 
@@ -146,6 +201,23 @@ pub enum AtlasError {
         joints: usize,
         /// N (N − 1) / 2.
         max: usize,
+    },
+    /// A degree bound no closed chain meets: maximum below 2, or minimum
+    /// above maximum.
+    #[error("no closed chain has link degrees in {min}..={max} (every link has at least 2 joints)")]
+    DegreeBounds {
+        /// Minimum degree requested.
+        min: usize,
+        /// Maximum degree requested.
+        max: usize,
+    },
+    /// A shard `index/count` with `count = 0` or `index ≥ count`.
+    #[error("shard {index}/{count} does not exist: shards are 0/n … (n−1)/n with n ≥ 1")]
+    BadShard {
+        /// Index requested.
+        index: usize,
+        /// Count requested.
+        count: usize,
     },
 }
 
@@ -198,6 +270,20 @@ pub fn validate(req: &AtlasRequest) -> Result<(), AtlasError> {
             max,
         });
     }
+    if let Some(dmax) = req.max_degree
+        && (dmax < 2 || req.min_degree > dmax)
+    {
+        return Err(AtlasError::DegreeBounds {
+            min: req.min_degree,
+            max: dmax,
+        });
+    }
+    if req.shard.count == 0 || req.shard.index >= req.shard.count {
+        return Err(AtlasError::BadShard {
+            index: req.shard.index,
+            count: req.shard.count,
+        });
+    }
     Ok(())
 }
 
@@ -236,7 +322,8 @@ pub fn is_fractionated(g: &SimpleGraph) -> bool {
 }
 
 /// Enumerates the atlas: every non-isomorphic chain of the request, each
-/// once, in decreasing order of canonical code.
+/// once, as its canonical representative, in atlas order (see
+/// [`enumerate_graphs`]).
 pub fn enumerate(req: &AtlasRequest) -> Result<Vec<AtlasChain>, AtlasError> {
     let graphs = enumerate_graphs(req)?;
     Ok(graphs
@@ -254,7 +341,199 @@ pub fn enumerate(req: &AtlasRequest) -> Result<Vec<AtlasChain>, AtlasError> {
 
 /// Like [`enumerate`] but returns canonical graphs only (no automorphism
 /// groups): the fast path for counting.
+///
+/// **Atlas order.** Without fractionated chains the chains are generated
+/// from their kernels ([module docs](self)): grouped by kernel, kernels in
+/// decreasing order of the canonical code of their minimal realization,
+/// and within a kernel in decreasing order of canonical code (the single
+/// J = N chain, the cycle, has no kernel). With fractionated chains the
+/// ear enumeration [`enumerate_graphs_by_ears`] is used and the whole atlas
+/// is in decreasing order of canonical code. Either order does not depend
+/// on the thread count, and [`Shard`]s are consecutive runs of it.
 pub fn enumerate_graphs(req: &AtlasRequest) -> Result<Vec<SimpleGraph>, AtlasError> {
+    enumerate_graphs_with_progress(req, &|_| {})
+}
+
+/// [`enumerate_graphs`], calling `progress` (from the worker threads) after
+/// each unit of work.
+pub fn enumerate_graphs_with_progress(
+    req: &AtlasRequest,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<SimpleGraph>, AtlasError> {
+    validate(req)?;
+    if req.fractionated {
+        return fractionated_atlas(req, progress);
+    }
+    let (n, r) = (req.links, req.joints - req.links);
+    let max_degree = req.max_degree.unwrap_or(usize::MAX);
+    let shard = req.shard;
+    if r == 0 {
+        // The N-cycle: every link binary; no rigid proper subset.
+        let fits = req.min_degree <= 2 && max_degree >= 2 && shard.index == 0;
+        let cycle = SimpleGraph::cycle(n)
+            .ok()
+            .filter(|c| fits && (!req.planar_only || crate::planar::is_planar(c)));
+        let out: Vec<SimpleGraph> = cycle.map(|c| c.canonical_graph()).into_iter().collect();
+        progress(Progress {
+            done: 1,
+            total: 1,
+            chains: out.len(),
+        });
+        return Ok(out);
+    }
+    let lim = kernel::Limits {
+        links: n,
+        max_degree,
+        planar: req.planar_only,
+    };
+    // Final kernels: E − V = J − N, and the degree bounds of the chain
+    // (binary links have degree 2, kernel links their kernel degree).
+    let all: Vec<SimpleGraph> = kernel::kernels(r, &lim)
+        .into_iter()
+        .filter(|s| {
+            let (k, _) = kernel::Kernel::from_realization(s);
+            let min = if k.n < n { 2 } else { k.min_degree() };
+            min >= req.min_degree
+        })
+        .collect();
+    let mine = shard_of(&all, n, shard);
+    let w = kernel::Weighting {
+        binaries: 0,
+        kinematic: req.class == ChainClass::Kinematic,
+    };
+    let per_kernel = run_kernels(mine, n, w, req.threads.max(1), progress);
+    Ok(per_kernel.into_iter().flatten().collect())
+}
+
+/// The kernels of shard `shard`: consecutive runs of `all`, cut where the
+/// running sum of an estimate of each kernel's work (the number of ways to
+/// place its binary links, `C(N − V + E − 1, E − 1)`) crosses `i/n` of the
+/// total.
+fn shard_of(all: &[SimpleGraph], links: usize, shard: Shard) -> &[SimpleGraph] {
+    if shard.count <= 1 {
+        return all;
+    }
+    let cost: Vec<f64> = all
+        .iter()
+        .map(|s| {
+            let (k, _) = kernel::Kernel::from_realization(s);
+            let edges: usize = k.classes().iter().map(|c| c.2).sum();
+            let t = links - k.n;
+            // C(t + e − 1, t), in floating point (an estimate only)
+            (1..=t).fold(1.0f64, |acc, i| acc * (edges - 1 + i) as f64 / i as f64) + 1.0
+        })
+        .collect();
+    let total: f64 = cost.iter().sum();
+    let mut start = 0usize;
+    let mut acc = 0.0f64;
+    let mut bounds = vec![0usize; shard.count + 1];
+    let mut next = 1usize;
+    for (i, c) in cost.iter().enumerate() {
+        while next < shard.count && acc >= total * next as f64 / shard.count as f64 {
+            bounds[next] = i;
+            next += 1;
+        }
+        acc += c;
+        start = i + 1;
+    }
+    for b in bounds.iter_mut().skip(next) {
+        *b = start;
+    }
+    bounds[shard.count] = all.len();
+    &all[bounds[shard.index]..bounds[shard.index + 1]]
+}
+
+/// Chains of each kernel, in kernel order; kernels are handed to the
+/// threads one at a time (the output does not depend on which thread ran
+/// which kernel).
+fn run_kernels(
+    kernels: &[SimpleGraph],
+    links: usize,
+    w: kernel::Weighting,
+    threads: usize,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Vec<Vec<SimpleGraph>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let total = kernels.len();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let found = AtomicUsize::new(0);
+    let work = || {
+        let mut mine: Vec<(usize, Vec<SimpleGraph>)> = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(s) = kernels.get(i) else {
+                break;
+            };
+            let (k, _) = kernel::Kernel::from_realization(s);
+            let wk = kernel::Weighting {
+                binaries: links - k.n,
+                ..w
+            };
+            let chains = kernel::chains_of_kernel(s, &wk);
+            let chains_so_far = found.fetch_add(chains.len(), Ordering::Relaxed) + chains.len();
+            let done_so_far = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(Progress {
+                done: done_so_far,
+                total,
+                chains: chains_so_far,
+            });
+            mine.push((i, chains));
+        }
+        mine
+    };
+    let mut slots: Vec<Vec<SimpleGraph>> = vec![Vec::new(); total];
+    if threads <= 1 || total < 2 {
+        for (i, c) in work() {
+            slots[i] = c;
+        }
+        return slots;
+    }
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads.min(total)).map(|_| scope.spawn(work)).collect();
+        for h in handles {
+            // A panicking worker is a bug; propagate it.
+            match h.join() {
+                Ok(v) => {
+                    for (i, c) in v {
+                        slots[i] = c;
+                    }
+                }
+                Err(p) => std::panic::resume_unwind(p),
+            }
+        }
+    });
+    slots
+}
+
+/// Fractionated requests: the ear enumeration, the degree bounds applied to
+/// its output, the shard as a consecutive run of the sorted atlas.
+fn fractionated_atlas(
+    req: &AtlasRequest,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<SimpleGraph>, AtlasError> {
+    let max = req.max_degree.unwrap_or(usize::MAX);
+    let all: Vec<SimpleGraph> = enumerate_graphs_by_ears(req)?
+        .into_iter()
+        .filter(|g| (0..g.n()).all(|v| (req.min_degree..=max).contains(&g.degree(v))))
+        .collect();
+    let (i, k) = (req.shard.index, req.shard.count);
+    let (a, b) = (all.len() * i / k, all.len() * (i + 1) / k);
+    let out = all[a..b].to_vec();
+    progress(Progress {
+        done: 1,
+        total: 1,
+        chains: out.len(),
+    });
+    Ok(out)
+}
+
+/// The reference enumeration by ear decomposition (module docs,
+/// "Algorithm"), kept as an independent oracle of the kernel generation and
+/// used for fractionated chains: every non-isomorphic chain of `req`,
+/// canonical, in decreasing order of canonical code. Ignores the degree
+/// bounds and the shard.
+pub fn enumerate_graphs_by_ears(req: &AtlasRequest) -> Result<Vec<SimpleGraph>, AtlasError> {
     validate(req)?;
     let big_n = req.links;
     let ears = req.joints - req.links;

@@ -64,6 +64,7 @@ use std::fmt;
 pub mod atlas;
 pub mod generalize;
 pub mod graph;
+mod kernel;
 pub mod mobility;
 pub mod planar;
 pub mod specialize;

@@ -409,6 +409,7 @@ pub fn parse_synthesis(text: &str, path: &Path) -> Result<SynthesisSpec, SpecErr
         fractionated: raw.atlas.fractionated,
         planar_only: raw.atlas.planar_only,
         threads: 1,
+        ..AtlasRequest::generalized(raw.atlas.links, raw.atlas.joints)
     };
     let kind = |path: KeyPath, s: &str, problem: &mut ProblemFn<'_>| match s.parse::<JointKind>() {
         Ok(k) => Some(k),
