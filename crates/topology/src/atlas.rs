@@ -567,7 +567,7 @@ pub fn enumerate_graphs_by_ears(req: &AtlasRequest) -> Result<Vec<SimpleGraph>, 
         };
         level = expand_level(&level, &ctx, threads);
     }
-    level.sort_unstable_by_key(|g| std::cmp::Reverse(g.code()));
+    level.sort_by_cached_key(|g| std::cmp::Reverse(g.code()));
     Ok(level)
 }
 

@@ -696,20 +696,39 @@ impl std::ops::Deref for Cells {
 /// Depends only on the cell order and adjacency, so it commutes with
 /// relabelling.
 fn refine(g: &SimpleGraph, mut cells: Cells) -> Cells {
+    let n = g.n();
     let mut changed = true;
     while changed {
         changed = false;
         let mut s = 0;
         while s < cells.len {
+            // A discrete partition splits no further.
+            if cells.len == n {
+                return cells;
+            }
             let splitter = cells.c[s];
             let mut next = Cells {
                 c: [0; MAX_VERTICES],
                 len: 0,
             };
+            let single = splitter & splitter.wrapping_sub(1) == 0;
+            let nb_single = g.adj[splitter.trailing_zeros() as usize % MAX_VERTICES];
             for &c in cells.iter() {
-                if c.count_ones() == 1 {
+                if c & c.wrapping_sub(1) == 0 {
                     next.c[next.len] = c;
                     next.len += 1;
+                    continue;
+                }
+                if single {
+                    // counts 0 (non-neighbours) then 1 (neighbours)
+                    let (zero, one) = (c & !nb_single, c & nb_single);
+                    for part in [zero, one] {
+                        if part != 0 {
+                            next.c[next.len] = part;
+                            next.len += 1;
+                        }
+                    }
+                    changed |= zero != 0 && one != 0;
                     continue;
                 }
                 // bucket by neighbour count in splitter

@@ -265,7 +265,7 @@ pub(crate) fn kernels(r: usize, lim: &Limits) -> Vec<SimpleGraph> {
             }
         }
         level = set.into_iter().collect();
-        level.sort_unstable_by_key(|g| std::cmp::Reverse(g.code()));
+        level.sort_by_cached_key(|g| std::cmp::Reverse(g.code()));
     }
     level
 }
@@ -386,7 +386,7 @@ pub(crate) fn chains_of_kernel(realization: &SimpleGraph, w: &Weighting) -> Vec<
         state.class(0, w.binaries, 0, 0);
     }
     let mut out = state.out;
-    out.sort_unstable_by_key(|g| std::cmp::Reverse(g.code()));
+    out.sort_by_cached_key(|g| std::cmp::Reverse(g.code()));
     out
 }
 
