@@ -56,6 +56,18 @@ pub struct AtlasArgs {
     /// Worker threads (the output does not depend on it).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Only chains whose links have at most K joints (K ≥ 2), applied during
+    /// generation.
+    #[arg(long, value_name = "K")]
+    pub max_degree: Option<usize>,
+    /// Only chains whose links have at least K joints (K ≥ 3 excludes
+    /// binary links).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub min_degree: usize,
+    /// List part i of n (0 ≤ i < n): the outputs of 0/n … (n−1)/n,
+    /// concatenated in that order, are the full atlas.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Output format of `trike synthesize`.
@@ -83,9 +95,15 @@ pub struct SynthesizeArgs {
 
 /// Runs `trike atlas`; returns the exit code (2 for an impossible request).
 pub fn run_atlas(args: &AtlasArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let shard = match args.shard.as_deref().map(crate::cmd_study::parse_shard) {
+        None => atlas::Shard::FULL,
+        Some(Ok((index, count))) => atlas::Shard { index, count },
+        Some(Err(e)) => {
+            let _ = writeln!(err, "error: {e}");
+            return EXIT_USAGE;
+        }
+    };
     let req = AtlasRequest {
-        links: args.links,
-        joints: args.joints,
         class: if args.kinematic {
             ChainClass::Kinematic
         } else {
@@ -94,22 +112,44 @@ pub fn run_atlas(args: &AtlasArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
         fractionated: args.fractionated,
         planar_only: args.planar,
         threads: args.threads,
+        min_degree: args.min_degree,
+        max_degree: args.max_degree,
+        shard,
+        ..AtlasRequest::generalized(args.links, args.joints)
     };
-    let chains = match atlas::enumerate(&req) {
-        Ok(c) => c,
+    let graphs = {
+        let progress = AtlasProgress::new();
+        let r = atlas::enumerate_graphs_with_progress(&req, &|p| progress.update(p));
+        progress.finish();
+        r
+    };
+    let graphs = match graphs {
+        Ok(g) => g,
         Err(e) => {
             let _ = writeln!(err, "error: {e}");
             return EXIT_USAGE;
         }
     };
-    let text = match args.format {
-        AtlasFormat::G6 => {
-            let mut s = String::new();
-            for c in &chains {
-                let _ = writeln!(s, "{}", c.graph.to_graph6());
+    if args.format == AtlasFormat::G6 {
+        // graph6 needs no automorphism group: written in blocks of lines.
+        let mut s = String::new();
+        for g in &graphs {
+            let _ = writeln!(s, "{}", g.to_graph6());
+            if s.len() > 1 << 20 {
+                if out.write_all(s.as_bytes()).is_err() {
+                    return EXIT_INVALID;
+                }
+                s.clear();
             }
-            s
         }
+        if out.write_all(s.as_bytes()).is_err() {
+            return EXIT_INVALID;
+        }
+        return 0;
+    }
+    let chains: Vec<AtlasChain> = graphs.iter().map(atlas_chain).collect();
+    let text = match args.format {
+        AtlasFormat::G6 => String::new(), // written above
         AtlasFormat::Json => {
             let v = json!({
                 "links": req.links,
@@ -117,6 +157,9 @@ pub fn run_atlas(args: &AtlasArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
                 "class": if args.kinematic { "kinematic" } else { "generalized" },
                 "fractionated_included": req.fractionated,
                 "planar_only": req.planar_only,
+                "min_degree": req.min_degree,
+                "max_degree": req.max_degree,
+                "shard": format!("{}/{}", req.shard.index, req.shard.count),
                 "planar_dof": atlas::planar_dof(req.links, req.joints),
                 "count": chains.len(),
                 "chains": chains.iter().map(chain_json).collect::<Vec<_>>(),
@@ -146,6 +189,66 @@ pub fn run_atlas(args: &AtlasArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
         return EXIT_INVALID;
     }
     0
+}
+
+/// An atlas chain with its automorphism group order and fractionated flag.
+fn atlas_chain(g: &SimpleGraph) -> AtlasChain {
+    let c = g.canonical();
+    AtlasChain {
+        graph: c.graph,
+        automorphisms: c.group_order(),
+        fractionated: atlas::is_fractionated(g),
+    }
+}
+
+/// Progress of `trike atlas` on a terminal: an indicatif bar (kernels done
+/// of all, chains so far) that appears once the enumeration has run for
+/// [`AtlasProgress::DELAY`], so short atlases print nothing; nothing at all
+/// when stderr is not a terminal.
+struct AtlasProgress {
+    bar: Option<indicatif::ProgressBar>,
+    shown: std::sync::atomic::AtomicBool,
+}
+
+impl AtlasProgress {
+    const DELAY: std::time::Duration = std::time::Duration::from_secs(2);
+
+    fn new() -> Self {
+        use std::io::IsTerminal as _;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::hidden();
+            if let Ok(st) = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} kernels, ETA {eta}, {msg}",
+            ) {
+                b.set_style(st);
+            }
+            b
+        });
+        AtlasProgress {
+            bar,
+            shown: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    fn update(&self, p: atlas::Progress) {
+        let Some(b) = &self.bar else {
+            return;
+        };
+        b.set_length(p.total as u64);
+        b.set_position(p.done as u64);
+        b.set_message(format!("{} chains", p.chains));
+        if b.elapsed() >= Self::DELAY
+            && !self.shown.swap(true, std::sync::atomic::Ordering::Relaxed)
+        {
+            b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
 }
 
 fn chain_json(c: &AtlasChain) -> Value {
@@ -743,6 +846,9 @@ mod tests {
             planar: false,
             format,
             threads: 2,
+            max_degree: None,
+            min_degree: 0,
+            shard: None,
         }
     }
 
