@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use std::collections::BTreeSet;
-use trike_topology::atlas::{self, AtlasError, AtlasRequest, MAX_ATLAS_LINKS};
+use trike_topology::atlas::{self, AtlasError, AtlasRequest, MAX_ATLAS_LINKS, Shard};
 use trike_topology::graph::SimpleGraph;
 
 fn count(req: AtlasRequest) -> usize {
@@ -69,15 +69,157 @@ fn twelve_link_one_dof_count() {
 
 /// The 14-link one-DoF planar simple-jointed kinematic chains: 318 162
 /// (Tuttle 1996, Mech. Mach. Theory 31(6), and later enumerations). About
-/// 100 s on one core in release (`trike atlas --links 14 --joints 19
-/// --kinematic`); ≈ 50 s on two threads.
+/// 1 s on one core in release (`trike atlas --links 14 --joints 19
+/// --kinematic`).
 #[test]
-#[ignore = "slow: about a minute in release; run with --release -- --ignored"]
+#[ignore = "slow in debug; run with --release -- --ignored"]
 fn fourteen_link_one_dof_count() {
     assert_eq!(
         count(AtlasRequest::kinematic(14, 19).with_threads(2)),
         318_162
     );
+}
+
+/// The 2-connected graphs with 14 vertices and 19 edges: 2 925 098, as
+/// `nauty-geng -Cu 14 19:19` counts. About 4 s on one core in release.
+#[test]
+#[ignore = "slow in debug; run with --release -- --ignored"]
+fn fourteen_link_generalized_count() {
+    let chains =
+        atlas::enumerate_graphs(&AtlasRequest::generalized(14, 19).with_threads(2)).unwrap();
+    assert_eq!(chains.len(), 2_925_098);
+    // distinct (the generator lists one weighting per orbit; a duplicate
+    // would be two equal canonical forms)
+    let mut codes: Vec<u128> = chains.iter().map(SimpleGraph::code).collect();
+    codes.sort_unstable();
+    codes.dedup();
+    assert_eq!(codes.len(), 2_925_098);
+}
+
+/// Every (N, J) with 3 ≤ N ≤ `max_n`, N ≤ J ≤ `max_j` (and J ≤ N (N − 1)/2).
+fn pairs(max_n: usize, max_j: usize) -> Vec<(usize, usize)> {
+    (3..=max_n)
+        .flat_map(|n| (n..=max_j.min(n * (n - 1) / 2)).map(move |j| (n, j)))
+        .collect()
+}
+
+/// The kernel generation ([`atlas::enumerate_graphs`]) lists the same set
+/// as the ear enumeration (the previous implementation, kept as the
+/// oracle), without duplicates, every chain canonical.
+fn assert_same_as_ears(req: AtlasRequest) {
+    let got = atlas::enumerate_graphs(&req).unwrap();
+    let mut sorted = got.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), got.len(), "duplicate chain in {req:?}");
+    let mut want = atlas::enumerate_graphs_by_ears(&req).unwrap();
+    want.sort_unstable();
+    assert_eq!(sorted, want, "{req:?}");
+    for g in got.iter().take(2000) {
+        assert_eq!(g.canonical_graph(), *g, "not canonical in {req:?}");
+    }
+}
+
+#[test]
+fn kernel_generation_equals_ear_enumeration() {
+    // every J for N ≤ 6; the rest in the release test below
+    let mut all = pairs(6, 15);
+    all.extend([(7, 7), (7, 9), (7, 12), (8, 10), (8, 12), (9, 11), (9, 12)]);
+    all.extend([(10, 12), (10, 13), (11, 14)]);
+    for (n, j) in all {
+        assert_same_as_ears(AtlasRequest::generalized(n, j));
+        assert_same_as_ears(AtlasRequest::kinematic(n, j));
+        if n <= 9 {
+            assert_same_as_ears(AtlasRequest::generalized(n, j).with_planar_only(true));
+        }
+    }
+}
+
+/// Every (N, J) up to (13, 17) — N ≤ 13 and J ≤ 17 — plus every J for
+/// N ≤ 9, generalized and kinematic; planar up to (11, 16).
+#[test]
+#[ignore = "slow: about a minute in release; run with --release -- --ignored"]
+fn kernel_generation_equals_ear_enumeration_up_to_13_17() {
+    let mut all = pairs(13, 17);
+    all.extend(pairs(9, 36).into_iter().filter(|p| p.1 > 17));
+    for (n, j) in all {
+        assert_same_as_ears(AtlasRequest::generalized(n, j).with_threads(2));
+        assert_same_as_ears(AtlasRequest::kinematic(n, j).with_threads(2));
+        if n <= 11 && j <= 16 {
+            assert_same_as_ears(AtlasRequest::kinematic(n, j).with_planar_only(true));
+        }
+    }
+}
+
+fn degrees_within(g: &SimpleGraph, min: usize, max: Option<usize>) -> bool {
+    (0..g.n()).all(|v| g.degree(v) >= min && max.is_none_or(|m| g.degree(v) <= m))
+}
+
+/// Degree bounds applied during generation give exactly the filtered full
+/// atlas, in the same order.
+#[test]
+fn degree_bounds_equal_the_filtered_atlas() {
+    let bounds = [
+        (0, Some(3)),
+        (0, Some(4)),
+        (3, None),
+        (3, Some(4)),
+        (4, None),
+        (2, Some(2)),
+    ];
+    for (n, j) in [(8, 10), (9, 11), (10, 13), (8, 13), (7, 12), (9, 9)] {
+        let mut bases = vec![
+            AtlasRequest::generalized(n, j),
+            AtlasRequest::kinematic(n, j),
+        ];
+        if j <= 11 {
+            bases.push(AtlasRequest::kinematic(n, j).with_fractionated(true));
+            bases.push(AtlasRequest::generalized(n, j).with_fractionated(true));
+        }
+        for base in bases {
+            let full = atlas::enumerate_graphs(&base).unwrap();
+            for (min, max) in bounds {
+                let req = base.with_min_degree(min).with_max_degree(max);
+                let want: Vec<SimpleGraph> = full
+                    .iter()
+                    .copied()
+                    .filter(|g| degrees_within(g, min, max))
+                    .collect();
+                assert_eq!(atlas::enumerate_graphs(&req).unwrap(), want, "{req:?}");
+            }
+        }
+    }
+}
+
+/// The counts of the issue: links with at most three joints.
+#[test]
+fn max_degree_three_counts() {
+    let three = |req: AtlasRequest| count(req.with_max_degree(Some(3)));
+    assert_eq!(three(AtlasRequest::generalized(9, 11)), 36);
+    assert_eq!(three(AtlasRequest::kinematic(9, 11)), 19);
+    assert_eq!(three(AtlasRequest::generalized(12, 16)), 1508);
+    assert_eq!(three(AtlasRequest::kinematic(12, 16)), 410);
+}
+
+/// Shards `0/k … (k−1)/k`, concatenated, are the full atlas.
+#[test]
+fn shards_concatenate_into_the_full_atlas() {
+    for req in [
+        AtlasRequest::generalized(11, 14),
+        AtlasRequest::kinematic(11, 15),
+        AtlasRequest::generalized(9, 11).with_fractionated(true),
+        AtlasRequest::generalized(7, 7),
+    ] {
+        let full = atlas::enumerate_graphs(&req).unwrap();
+        for k in 1..=6 {
+            let mut cat = Vec::new();
+            for index in 0..k {
+                let part = req.with_shard(Shard { index, count: k });
+                cat.extend(atlas::enumerate_graphs(&part).unwrap());
+            }
+            assert_eq!(cat, full, "{req:?} in {k} shards");
+        }
+    }
 }
 
 #[test]
@@ -174,7 +316,19 @@ fn outputs_are_closed_distinct_and_canonical() {
 
 #[test]
 fn kinematic_atlas_is_the_brute_force_filter_of_the_generalized_one() {
-    for (n, j) in [(6, 7), (7, 8), (8, 9), (8, 10), (9, 11), (10, 12), (10, 13)] {
+    for (n, j) in [
+        (6, 7),
+        (7, 8),
+        (7, 9),
+        (8, 9),
+        (8, 10),
+        (8, 11),
+        (9, 11),
+        (9, 12),
+        (10, 12),
+        (10, 13),
+        (10, 14),
+    ] {
         let gen_all =
             atlas::enumerate_graphs(&AtlasRequest::generalized(n, j).with_threads(2)).unwrap();
         let kin = atlas::enumerate_graphs(&AtlasRequest::kinematic(n, j).with_threads(2)).unwrap();
@@ -198,6 +352,8 @@ fn rigid_subchain_finds_triangles_and_five_six_structures() {
 fn result_is_independent_of_thread_count() {
     for req in [
         AtlasRequest::kinematic(10, 13),
+        AtlasRequest::generalized(10, 13),
+        AtlasRequest::generalized(10, 13).with_max_degree(Some(3)),
         AtlasRequest::generalized(9, 11).with_fractionated(true),
     ] {
         let one = atlas::enumerate(&req.with_threads(1)).unwrap();
@@ -227,6 +383,21 @@ fn bad_requests_are_typed_errors() {
     );
     assert_eq!(e(2, 2), AtlasError::TooFewLinks { links: 2 });
     assert_eq!(e(15, 20), AtlasError::TooManyLinks { links: 15, max: 14 });
+    let req = AtlasRequest::generalized(9, 11);
+    for (min, max) in [(0, 1), (4, 3)] {
+        let r = req.with_min_degree(min).with_max_degree(Some(max));
+        assert_eq!(
+            atlas::enumerate(&r).unwrap_err(),
+            AtlasError::DegreeBounds { min, max }
+        );
+    }
+    for (index, count) in [(0, 0), (3, 3)] {
+        let r = req.with_shard(Shard { index, count });
+        assert_eq!(
+            atlas::enumerate(&r).unwrap_err(),
+            AtlasError::BadShard { index, count }
+        );
+    }
     // Complete graph: allowed and unique.
     assert_eq!(count(AtlasRequest::generalized(5, 10)), 1);
 }
