@@ -17,24 +17,45 @@
 //!   bridgeless (every joint lies on a loop) but not 2-connected. With
 //!   [`AtlasRequest::fractionated`] they are added to the atlas.
 //!
-//! ## Algorithm
-//! Ear decomposition with canonical de-duplication, level by level. Every
-//! 2-connected graph is a cycle plus `J − N` *open ears* (paths with new
-//! internal vertices between two distinct existing vertices; Whitney), and
-//! removing the last ear of some decomposition leaves a 2-connected graph;
-//! every connected bridgeless graph is the same with *closed ears* (cycles
-//! hung on one vertex) also allowed (Robbins). Level `t` holds every
-//! non-isomorphic graph with `t` ears and at most N vertices; level `t + 1` is
-//! all ear extensions, canonicalized ([`SimpleGraph::canonical_graph`]) and
-//! de-duplicated. The last ear must bring the vertex count to exactly N.
-//! For kinematic chains the level sets are pruned: an intermediate graph is a
-//! subgraph of the final one on a subset of its vertices, and "no rigid
-//! sub-chain" only gets harder as joints are added, so an intermediate graph
-//! with a rigid vertex set (other than all N final links) has no kinematic
-//! descendant. Levels are split over threads; each level is sorted, so the
-//! result is identical whatever the thread count. With
-//! [`AtlasRequest::planar_only`], non-planar graphs are pruned the same way
-//! (a subgraph of a planar graph is planar).
+//! ## Algorithm (docs/topology.md §2 has the proofs)
+//! **Kernels** (every request without fractionated chains). A 2-connected
+//! chain that is not a cycle is its *kernel* — the loopless 2-connected
+//! multigraph of its links of degree ≥ 3, one edge per thread of binary
+//! links — with each edge subdivided by its number of binary links; two
+//! chains are isomorphic iff their weighted kernels are. Kernels with
+//! `E − V = J − N` are built level by level from the theta multigraph (each
+//! level adds one edge between two vertices or new points on edges — the
+//! kernel view of adding an ear), de-duplicated by the canonical form of
+//! their minimal simple realization, and pruned when they need more than N
+//! links, exceed [`AtlasRequest::max_degree`], or are non-planar with
+//! [`AtlasRequest::planar_only`]. On each final kernel the `N − V` binary
+//! links are placed orderly: one placement per orbit of the kernel's
+//! automorphism group (the lexicographically greatest). For kinematic
+//! chains a rigid sub-chain is decided on the kernel — it is a set B of
+//! branch links with `Σ c(w) ≥ 3 (|B| − 1)` over its threads, `c = 2, 1, 0`
+//! for 0, 1, ≥ 2 binary links — and a partial placement that already makes a
+//! set B (not all branch links) rigid is abandoned, since further threads
+//! only add to the sum. Kernels are the units of work of the threads and of
+//! the [`Shard`]s.
+//!
+//! **Ears** ([`enumerate_graphs_by_ears`]: fractionated requests, and the
+//! test oracle). Ear decomposition with canonical de-duplication, level by
+//! level. Every 2-connected graph is a cycle plus `J − N` *open ears* (paths
+//! with new internal vertices between two distinct existing vertices;
+//! Whitney), and removing the last ear of some decomposition leaves a
+//! 2-connected graph; every connected bridgeless graph is the same with
+//! *closed ears* (cycles hung on one vertex) also allowed (Robbins). Level
+//! `t` holds every non-isomorphic graph with `t` ears and at most N vertices;
+//! level `t + 1` is all ear extensions, canonicalized
+//! ([`SimpleGraph::canonical_graph`]) and de-duplicated. The last ear must
+//! bring the vertex count to exactly N. For kinematic chains the level sets
+//! are pruned: an intermediate graph is a subgraph of the final one on a
+//! subset of its vertices, and "no rigid sub-chain" only gets harder as
+//! joints are added, so an intermediate graph with a rigid vertex set (other
+//! than all N final links) has no kinematic descendant. Levels are split
+//! over threads; each level is sorted, so the result is identical whatever
+//! the thread count. With [`AtlasRequest::planar_only`], non-planar graphs
+//! are pruned the same way (a subgraph of a planar graph is planar).
 
 use crate::graph::{MAX_VERTICES, SimpleGraph};
 use crate::kernel;

@@ -57,7 +57,8 @@
 //! * Every function is a pure function of its inputs: no I/O, no global state,
 //!   no printing. Results do not depend on the thread count.
 //! * An atlas lists each isomorphism class once, as its canonical
-//!   representative, in decreasing order of canonical code.
+//!   representative, in an order fixed by the request alone (not by the
+//!   thread count; see [`atlas::enumerate_graphs`]).
 
 use std::fmt;
 
@@ -69,7 +70,7 @@ pub mod mobility;
 pub mod planar;
 pub mod specialize;
 
-pub use atlas::{AtlasChain, AtlasError, AtlasRequest, ChainClass};
+pub use atlas::{AtlasChain, AtlasError, AtlasRequest, ChainClass, Shard};
 pub use generalize::{GeneralizeError, GeneralizedChain, generalize};
 pub use graph::{Canonical, GraphError, SimpleGraph};
 pub use mobility::{Mobility, PassiveDof, PassiveKind, planar_mobility, spatial_mobility};
