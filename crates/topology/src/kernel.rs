@@ -602,3 +602,46 @@ impl Gen<'_> {
         Some(g)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn lim(links: usize) -> Limits {
+        Limits {
+            links,
+            max_degree: usize::MAX,
+            planar: false,
+        }
+    }
+
+    #[test]
+    fn theta_realization_is_k4_minus_an_edge() {
+        let t = Kernel::theta();
+        let r = t.realization().unwrap();
+        assert_eq!((r.n(), r.edge_count(), t.realization_size()), (4, 5, 4));
+        let (back, idx) = Kernel::from_realization(&r);
+        assert!(back == t);
+        assert_eq!(idx, [0, 1, usize::MAX, usize::MAX]);
+    }
+
+    #[test]
+    fn kernels_round_trip_and_keep_their_invariants() {
+        for r in 1..=4 {
+            for s in kernels(r, &lim(10)) {
+                let (k, _) = Kernel::from_realization(&s);
+                let edges: usize = k.classes().iter().map(|c| c.2).sum();
+                assert_eq!(edges - k.n, r, "E − V");
+                assert!(k.min_degree() >= 3);
+                assert!(k.realization_size() <= 10);
+                assert_eq!(k.realization().unwrap().canonical_graph(), s);
+            }
+        }
+        // Level 2 (E = V + 2, degrees ≥ 3, so V ≤ 4): four parallel edges on
+        // 2 links; on 3 links a–b and a–c doubled plus b–c; on 4 links K4
+        // and the 4-cycle with two opposite edges doubled.
+        let two = kernels(2, &lim(10));
+        assert_eq!(two.len(), 4);
+    }
+}

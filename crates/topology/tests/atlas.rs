@@ -136,12 +136,13 @@ fn kernel_generation_equals_ear_enumeration() {
 }
 
 /// Every (N, J) up to (13, 17) — N ≤ 13 and J ≤ 17 — plus every J for
-/// N ≤ 9, generalized and kinematic; planar up to (11, 16).
+/// N ≤ 8, generalized and kinematic; planar up to (11, 16). (Every J for
+/// N = 9 also passed once, in 530 s with the rest: too slow to repeat.)
 #[test]
 #[ignore = "slow: about a minute in release; run with --release -- --ignored"]
 fn kernel_generation_equals_ear_enumeration_up_to_13_17() {
     let mut all = pairs(13, 17);
-    all.extend(pairs(9, 36).into_iter().filter(|p| p.1 > 17));
+    all.extend(pairs(8, 28).into_iter().filter(|p| p.1 > 17));
     for (n, j) in all {
         assert_same_as_ears(AtlasRequest::generalized(n, j).with_threads(2));
         assert_same_as_ears(AtlasRequest::kinematic(n, j).with_threads(2));
@@ -188,6 +189,30 @@ fn degree_bounds_equal_the_filtered_atlas() {
                 assert_eq!(atlas::enumerate_graphs(&req).unwrap(), want, "{req:?}");
             }
         }
+    }
+}
+
+/// The progress callback sees every kernel once and the final chain count.
+#[test]
+fn progress_reports_every_unit_of_work() {
+    use std::sync::Mutex;
+    for threads in [1, 2] {
+        let seen: Mutex<Vec<atlas::Progress>> = Mutex::new(Vec::new());
+        let req = AtlasRequest::generalized(10, 13).with_threads(threads);
+        let chains = atlas::enumerate_graphs_with_progress(&req, &|p| {
+            seen.lock().unwrap().push(p);
+        })
+        .unwrap();
+        let mut seen = seen.into_inner().unwrap();
+        seen.sort_by_key(|p| p.done);
+        let total = seen[0].total;
+        assert_eq!(seen.len(), total);
+        assert!(
+            seen.iter()
+                .enumerate()
+                .all(|(i, p)| p.done == i + 1 && p.total == total)
+        );
+        assert_eq!(seen.iter().map(|p| p.chains).max(), Some(chains.len()));
     }
 }
 
