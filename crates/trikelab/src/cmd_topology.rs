@@ -921,6 +921,53 @@ mod tests {
         let (code, _, err) = run_a(&atlas_args(15, 20, AtlasFormat::G6));
         assert_eq!(code, EXIT_USAGE);
         assert!(err.contains("at most 14 links"));
+        let mut a = atlas_args(9, 11, AtlasFormat::G6);
+        a.shard = Some("2/2".into());
+        let (code, _, err) = run_a(&a);
+        assert_eq!(code, EXIT_USAGE);
+        assert!(err.contains("0 ≤ i < n"), "{err}");
+        a.shard = None;
+        a.max_degree = Some(1);
+        let (code, _, err) = run_a(&a);
+        assert_eq!(code, EXIT_USAGE);
+        assert!(err.contains("link degrees in 0..=1"), "{err}");
+    }
+
+    #[test]
+    fn atlas_degree_bounds_and_shards() {
+        // links with at most three joints: 19 kinematic (9, 11) chains
+        let mut a = atlas_args(9, 11, AtlasFormat::G6);
+        a.max_degree = Some(3);
+        let (code, out, _) = run_a(&a);
+        assert_eq!(code, 0);
+        assert_eq!(out.lines().count(), 19);
+        for line in out.lines() {
+            let g = SimpleGraph::from_graph6(line).unwrap();
+            assert!((0..g.n()).all(|v| g.degree(v) <= 3));
+        }
+        // no binary link on 8 links and 12 joints: the 5 connected cubic
+        // graphs on 8 vertices (none has a cut vertex)
+        let mut a = atlas_args(8, 12, AtlasFormat::G6);
+        a.kinematic = false;
+        a.min_degree = 3;
+        let (_, out, _) = run_a(&a);
+        assert_eq!(out.lines().count(), 5);
+        assert!(out.lines().all(|l| {
+            let g = SimpleGraph::from_graph6(l).unwrap();
+            (0..g.n()).all(|v| g.degree(v) == 3)
+        }));
+        // shards concatenate into the full output, byte for byte
+        let mut a = atlas_args(10, 13, AtlasFormat::G6);
+        let (_, full, _) = run_a(&a);
+        let mut cat = String::new();
+        for i in 0..3 {
+            a.shard = Some(format!("{i}/3"));
+            let (code, part, _) = run_a(&a);
+            assert_eq!(code, 0);
+            cat.push_str(&part);
+        }
+        assert_eq!(cat, full);
+        assert_eq!(full.lines().count(), 230);
     }
 
     #[test]
