@@ -407,7 +407,9 @@ pub(crate) fn chains_of_kernel(realization: &SimpleGraph, w: &Weighting) -> Vec<
     }
     offsets.push(copies);
     if copies > 128 {
-        // E(K) ≤ J ≤ 91 for N ≤ 14: unreachable, but never wrong.
+        // Unreachable: E(K) ≤ J ≤ 91 for N ≤ 14 (`atlas::validate`), and
+        // the copy masks are u128.
+        debug_assert!(false, "kernel with {copies} edges");
         return Vec::new();
     }
     let group = kernel_group(realization, &idx, k.n);
