@@ -14,7 +14,7 @@
 
 use crate::linkage::{BodyId, JointKind, Linkage, WheelId};
 use crate::solve::Pose;
-use nalgebra::{Point3, Vector2, Vector3};
+use nalgebra::{DVector, Point3, Vector2, Vector3};
 
 /// Side of a wheel from its design-position centre: +1 left, −1 right, 0 on
 /// the centreline.
@@ -194,18 +194,29 @@ pub struct Ackermann {
     pub percent_simple: f64,
     /// Exact Ackermann percentage: 100 (cot δo − cot δi) / (t / L).
     pub percent_exact: f64,
-    /// Turn radius of the outer front contact point about the turn centre
-    /// on the rear-axle line, m.
+    /// Turn centre (x, y), m: where the outer front wheel's lateral line
+    /// (through its contact, square to its heading) meets the rear-axle line
+    /// (x of the rear contact). Infinite coordinates when they are parallel.
+    pub centre_m: Vector2<f64>,
+    /// Turn radius of the outer front contact point about the turn centre, m.
     pub outer_radius_m: f64,
+    /// Turn radius of the rear contact (the rear-centre radius), m.
+    pub rear_centre_radius_m: f64,
+    /// Kerb-to-kerb turning circle: the diameter of the circle swept by the
+    /// contact point farthest from the turn centre (the tyre tread centre,
+    /// SAE J695's kerb-to-kerb circle), m.
+    pub kerb_to_kerb_diameter_m: f64,
 }
 
-/// Ackermann geometry from two front wheels and the rear contact x.
-/// `None` when the wheels are straight (|δ| < 1e-9).
+/// Ackermann geometry and turning radii from two front wheels and the rear
+/// contact point (x, y) on the road. `None` when the wheels are straight
+/// (|δ| < 1e-9).
 pub fn ackermann(
     left: &WheelGeometry,
     right: &WheelGeometry,
-    rear_contact_x: f64,
+    rear_contact: Vector2<f64>,
 ) -> Option<Ackermann> {
+    let rear_contact_x = rear_contact.x;
     let mean = 0.5 * (left.steer_rad + right.steer_rad);
     if mean.abs() < 1e-9 {
         return None;
@@ -225,12 +236,28 @@ pub fn ackermann(
     // Outer contact path: centre where the outer wheel's lateral line meets x = x_rear.
     let oc = outer.contact_m;
     let lat = Vector2::new(-outer.steer_rad.sin(), outer.steer_rad.cos());
-    let radius = if lat.x.abs() > 1e-12 {
+    let (radius, centre) = if lat.x.abs() > 1e-12 {
         let s = (rear_contact_x - oc.x) / lat.x;
-        (lat * s).norm()
+        ((lat * s).norm(), Vector2::new(oc.x, oc.y) + lat * s)
     } else {
-        f64::INFINITY
+        (f64::INFINITY, Vector2::new(f64::INFINITY, f64::INFINITY))
     };
+    let from_centre = |x: f64, y: f64| {
+        if centre.x.is_finite() {
+            (Vector2::new(x, y) - centre).norm()
+        } else {
+            f64::INFINITY
+        }
+    };
+    let rear_radius = from_centre(rear_contact.x, rear_contact.y);
+    let kerb = 2.0
+        * [
+            radius,
+            from_centre(inner.contact_m.x, inner.contact_m.y),
+            rear_radius,
+        ]
+        .into_iter()
+        .fold(0.0, f64::max);
     Some(Ackermann {
         inner_rad: di,
         outer_rad: dout,
@@ -238,7 +265,10 @@ pub fn ackermann(
         error_rad: dout - ideal,
         percent_simple: 100.0 * (di - dout) / (di - ideal),
         percent_exact: 100.0 * (cot(dout) - cot(di)) / (track / wb),
+        centre_m: centre,
         outer_radius_m: radius,
+        rear_centre_radius_m: rear_radius,
+        kerb_to_kerb_diameter_m: kerb,
     })
 }
 
@@ -274,21 +304,78 @@ pub fn intersect(
     FrontViewPoint::Finite(p1 + d1 * t)
 }
 
-/// A front-view arm line: inner (pivot) and outer (ball) points, (y, z).
+/// A front-view arm line: two points of it, (y, z). The second is the ball
+/// joint's front-view projection moved onto the line (the outer end); the
+/// first lies 1 m from it towards the pivot axis (the inner side).
 pub type ArmLine = (Vector2<f64>, Vector2<f64>);
 
 fn yz(p: &Point3<f64>) -> Vector2<f64> {
     Vector2::new(p.y, p.z)
 }
 
+/// The x of the front-view (transverse) plane of a carrier: its wheel
+/// centre's x at the pose, or the mean x of its ball joints when no wheel
+/// is mounted on it.
+pub fn front_view_plane_x(l: &Linkage, pose: &Pose, carrier: BodyId) -> f64 {
+    if let Some(w) = l.wheels.iter().find(|w| w.body == carrier) {
+        return pose.body(carrier).point(&w.center).x;
+    }
+    let xs: Vec<f64> = l
+        .joints
+        .iter()
+        .filter(|j| j.kind == JointKind::Spherical && j.bodies.contains(&carrier))
+        .map(|j| pose.body(carrier).point(&j.at).x)
+        .collect();
+    if xs.is_empty() {
+        0.0
+    } else {
+        xs.iter().sum::<f64>() / xs.len() as f64
+    }
+}
+
+/// Front-view line of one control arm: the intersection of the arm's plane
+/// (its pivot axis, through `pivot` with direction `axis`, and its ball
+/// joint `ball`) with the transverse plane `x = plane_x`. It does not depend
+/// on where along the axis `pivot` lies. `None` when the arm has no plane
+/// (the ball on the axis) or its plane is the transverse plane itself.
+pub fn front_view_arm_line(
+    pivot: &Point3<f64>,
+    axis: &Vector3<f64>,
+    ball: &Point3<f64>,
+    plane_x: f64,
+) -> Option<ArmLine> {
+    let arm = ball - pivot;
+    let n = axis.cross(&arm);
+    let scale = axis.norm() * arm.norm();
+    let nyz = Vector2::new(n.y, n.z);
+    if scale == 0.0 || !(nyz.norm() > 1e-9 * scale) {
+        return None;
+    }
+    // Points (plane_x, y, z) of the arm plane: n_yz · (y, z) = c.
+    let c = n.dot(&pivot.coords) - n.x * plane_x;
+    let b = yz(ball);
+    let outer = b + nyz * ((c - nyz.dot(&b)) / nyz.norm_squared());
+    let mut d = Vector2::new(-nyz.y, nyz.x).normalize();
+    // Orient the line from the ball towards the pivot axis's side.
+    if d.dot(&(yz(pivot) - b)) > 0.0 {
+        d = -d;
+    }
+    Some((outer - d, outer))
+}
+
 /// Front-view instant centre of a wheel carrier held by two arms, each arm
 /// being a body with a revolute joint to another body and a spherical joint
-/// to the carrier. Also returns the two arm lines (inner, outer points).
+/// to the carrier: the intersection of the two arm lines
+/// ([`front_view_arm_line`]) in the transverse plane through the wheel
+/// centre ([`front_view_plane_x`]), i.e. where the line common to the two
+/// arm planes pierces that plane. Also returns the two arm lines. `None`
+/// when the carrier is not held by two such arms.
 pub fn carrier_instant_centre(
     l: &Linkage,
     pose: &Pose,
     carrier: BodyId,
 ) -> Option<(FrontViewPoint, [ArmLine; 2])> {
+    let plane_x = front_view_plane_x(l, pose, carrier);
     let mut lines = Vec::new();
     for j in l
         .joints
@@ -300,18 +387,22 @@ pub fn carrier_instant_centre(
         } else {
             j.bodies[0]
         };
-        let pivot = l
+        let Some(pivot) = l
             .joints
             .iter()
-            .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))?;
+            .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))
+        else {
+            continue;
+        };
         let pb = if pivot.bodies[0] == arm {
             pivot.bodies[1]
         } else {
             pivot.bodies[0]
         };
-        let inner = pose.body(pb).point(&pivot.at);
-        let outer = pose.body(carrier).point(&j.at);
-        lines.push((yz(&inner), yz(&outer)));
+        let at = pose.body(pb).point(&pivot.at);
+        let axis = pose.body(pb).dir(&pivot.axis);
+        let ball = pose.body(carrier).point(&j.at);
+        lines.push(front_view_arm_line(&at, &axis, &ball, plane_x)?);
     }
     if lines.len() != 2 {
         return None;
@@ -334,8 +425,12 @@ pub fn tie_rod_alignment(ic: &FrontViewPoint, inner: Vector2<f64>, outer: Vector
     }
 }
 
-/// Kinematic roll centre: the front-view intersection of the lines from each
-/// contact point through its carrier's instant centre.
+/// Geometric roll centre: the front-view intersection of the lines from
+/// each contact point through its carrier's front-view instant centre
+/// (Kennedy's theorem on the front-view four-bar road–wheel–body–wheel with
+/// the contacts as pins). When both lines are the same line (parallel equal
+/// arms: both contact lines run along the road) the centre is taken on that
+/// line midway between the contacts.
 pub fn roll_centre(
     left_contact: &Point3<f64>,
     left_ic: &FrontViewPoint,
@@ -351,7 +446,204 @@ pub fn roll_centre(
     };
     let (a, b) = through(left_contact, left_ic);
     let (c, d) = through(right_contact, right_ic);
-    intersect(a, b, c, d)
+    match intersect(a, b, c, d) {
+        FrontViewPoint::AtInfinity(dir) => {
+            let r = c - a;
+            if (r.x * dir.y - r.y * dir.x).abs() <= 1e-9 * r.norm().max(1e-3) {
+                FrontViewPoint::Finite((a + c) * 0.5)
+            } else {
+                FrontViewPoint::AtInfinity(dir)
+            }
+        }
+        p => p,
+    }
+}
+
+/// Velocity of the point `at` (global, at the pose) carried by `body` along
+/// the increments `dq` (6 per non-ground body: translation, then rotation).
+pub fn point_velocity(
+    pose: &Pose,
+    dq: &DVector<f64>,
+    body: BodyId,
+    at: &Point3<f64>,
+) -> Vector3<f64> {
+    if body.0 == 0 {
+        return Vector3::zeros();
+    }
+    let i = 6 * (body.0 - 1);
+    if i + 5 >= dq.len() {
+        return Vector3::zeros();
+    }
+    let dt = Vector3::new(dq[i], dq[i + 1], dq[i + 2]);
+    let dth = Vector3::new(dq[i + 3], dq[i + 4], dq[i + 5]);
+    dt + dth.cross(&(at.coords - pose.body(body).translation))
+}
+
+/// Kinematic roll centre of a two-wheel section: the front-view point
+/// (y, z) about which the body (the ground body of the linkage) rolls,
+/// relative to the road, for a small roll with both tyre contacts on the
+/// road and not sliding sideways, computed from the linkage's velocities.
+///
+/// `free` holds the tangents of the solution manifold for the drivers that
+/// move the wheels relative to the body (one per wheel: their travels, or
+/// their distances to a road plane); every other driver (steering, held
+/// joints) stays fixed. Seen from the body, the road turns at unit rate
+/// about the x-parallel axis through the centre R, so its point at a contact
+/// c moves at `(−(c_z − R_z), c_y − R_y)` in (y, z); each contact — taken
+/// as a point of its wheel carrier, so a tyre rolling across its crown does
+/// not slide — must move the same way for some rates ṫ of the free
+/// drivers: four linear equations in (ṫ₁, ṫ₂, R_y, R_z). When the lateral
+/// position is undetermined (parallel equal arms: the body may roll about
+/// any point of the road line) R_y is taken midway between the contacts.
+/// `None` when the body cannot roll with both contacts pinned (centre at
+/// infinity: the section's body only translates) or the input is malformed.
+///
+/// For a planar mechanism (pivot axes parallel to x) this is the geometric
+/// [`roll_centre`]; for arms inclined in plan or side view it differs from
+/// the front-view construction, which projects a spatial motion.
+pub fn kinematic_roll_centre(
+    l: &Linkage,
+    pose: &Pose,
+    wheels: [WheelId; 2],
+    free: [&DVector<f64>; 2],
+) -> Option<Vector2<f64>> {
+    let mut a = nalgebra::Matrix4::<f64>::zeros();
+    let mut b = nalgebra::Vector4::<f64>::zeros();
+    let mut mid = 0.0;
+    for (i, w) in wheels.iter().enumerate() {
+        let g = wheel_geometry(l, pose, *w);
+        let c = g.contact_m;
+        let body = l.wheels.get(w.0)?.body;
+        mid += 0.5 * c.y;
+        for (k, dq) in free.iter().enumerate() {
+            let v = point_velocity(pose, dq, body, &c);
+            a[(2 * i, k)] = v.y;
+            a[(2 * i + 1, k)] = v.z;
+        }
+        // y: Σ v_y ṫ − R_z = −c_z ; z: Σ v_z ṫ + R_y = c_y.
+        a[(2 * i, 3)] = -1.0;
+        b[2 * i] = -c.z;
+        a[(2 * i + 1, 2)] = 1.0;
+        b[2 * i + 1] = c.y;
+    }
+    let scale = a.abs().max().max(1.0);
+    let svd = a.svd(true, true);
+    let smin = svd.singular_values.min();
+    if smin > 1e-9 * scale {
+        let u = svd.solve(&b, 0.0).ok()?;
+        return Some(Vector2::new(u[2], u[3]));
+    }
+    // R_y undetermined: fix it midway and solve the rest by least squares.
+    let mut a3 = nalgebra::Matrix4x3::<f64>::zeros();
+    for r in 0..4 {
+        a3[(r, 0)] = a[(r, 0)];
+        a3[(r, 1)] = a[(r, 1)];
+        a3[(r, 2)] = a[(r, 3)];
+    }
+    let b3 = b - a.column(2) * mid;
+    let s3 = a3.svd(true, true);
+    if s3.singular_values.min() <= 1e-9 * scale {
+        return None;
+    }
+    let u = s3.solve(&b3, 0.0).ok()?;
+    let res = (a3 * u - b3).norm();
+    if res > 1e-9 * b.norm().max(1.0) {
+        return None;
+    }
+    Some(Vector2::new(mid, u[2]))
+}
+
+/// Both roll centres of a two-wheel section at a solved pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollCentres {
+    /// Geometric roll centre ([`roll_centre`] of the carriers' front-view
+    /// instant centres); `None` when a carrier has no instant centre.
+    pub geometric: Option<FrontViewPoint>,
+    /// Kinematic roll centre ([`kinematic_roll_centre`]), (y, z) m.
+    pub kinematic: Option<Vector2<f64>>,
+}
+
+/// Geometric and kinematic roll centres of the two wheels `wheels` at a pose
+/// solved for `inp`, where drivers `free[0]` and `free[1]` are the ones
+/// moving the wheels relative to the body (their travels, or their
+/// distances to a road plane); the other drivers stay fixed.
+///
+/// ```
+/// use nalgebra::{Point3, Unit, Vector3};
+/// use trike_kinematics::linkage::*;
+/// use trike_kinematics::metrics::*;
+/// use trike_kinematics::solve::*;
+/// // Swing axles: each wheel on an arm pivoting about x at the centreline
+/// // (y = 0, z = 0.3 m), the wheels at y = ±0.6 m, radius 0.3 m.
+/// let side = |s: f64, n: &str| {
+///     let arm = format!("arm_{n}");
+///     let j = JointSpec {
+///         name: format!("pivot_{n}"),
+///         kind: JointKind::Revolute,
+///         bodies: ["body".into(), arm.clone()],
+///         at: Point3::new(0.0, 0.0, 0.3),
+///         axis: Some(Unit::new_normalize(Vector3::x())),
+///         axis2: None,
+///     };
+///     let w = WheelSpec {
+///         name: format!("wheel_{n}"),
+///         body: arm.clone(),
+///         center: Point3::new(0.0, 0.6 * s, 0.3),
+///         spin_axis: Unit::new_normalize(Vector3::y()),
+///         radius_m: 0.3,
+///         crown_radius_m: 0.0,
+///     };
+///     (arm, j, w)
+/// };
+/// let (al, jl, wl) = side(1.0, "l");
+/// let (ar, jr, wr) = side(-1.0, "r");
+/// let spec = LinkageSpec {
+///     ground: "body".into(),
+///     bodies: vec![al, ar],
+///     joints: vec![jl, jr],
+///     wheels: vec![wl, wr],
+///     ..Default::default()
+/// };
+/// let l = Linkage::new(&spec).unwrap();
+/// let height = |w: &Wheel| Driver::PointHeight { body: w.body, point: w.center, z_m: w.center.z };
+/// let inp = PoseInput { drivers: vec![height(&l.wheels[0]), height(&l.wheels[1])] };
+/// let pose = Pose::design(&l);
+/// let rc = roll_centres(&l, &inp, &pose, [WheelId(0), WheelId(1)], [0, 1]);
+/// // The body rolls about the pivots: kinematic roll centre at (0, 0.3 m).
+/// let k = rc.kinematic.unwrap();
+/// assert!(k.x.abs() < 1e-12 && (k.y - 0.3).abs() < 1e-12);
+/// ```
+pub fn roll_centres(
+    l: &Linkage,
+    inp: &crate::solve::PoseInput,
+    pose: &Pose,
+    wheels: [WheelId; 2],
+    free: [usize; 2],
+) -> RollCentres {
+    let ic = |w: WheelId| {
+        l.wheels
+            .get(w.0)
+            .and_then(|wh| carrier_instant_centre(l, pose, wh.body))
+            .map(|(ic, _)| ic)
+    };
+    let geometric = match (ic(wheels[0]), ic(wheels[1])) {
+        (Some(a), Some(b)) => {
+            let ca = wheel_geometry(l, pose, wheels[0]).contact_m;
+            let cb = wheel_geometry(l, pose, wheels[1]).contact_m;
+            Some(roll_centre(&ca, &a, &cb, &b))
+        }
+        _ => None,
+    };
+    let t0 = crate::solve::pose_sensitivity(l, inp, pose, free[0]);
+    let t1 = crate::solve::pose_sensitivity(l, inp, pose, free[1]);
+    let kinematic = match (t0, t1) {
+        (Some(a), Some(b)) => kinematic_roll_centre(l, pose, wheels, [&a, &b]),
+        _ => None,
+    };
+    RollCentres {
+        geometric,
+        kinematic,
+    }
 }
 
 /// Distance between two body points at a pose.

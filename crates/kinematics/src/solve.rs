@@ -1217,7 +1217,11 @@ pub fn sweep(
 /// [`sweep`] from a given first warm start. After two successful poses the
 /// warm start is the secant extrapolation of the last two (rotation and
 /// translation increments repeated), which is second-order accurate for
-/// evenly spaced inputs and saves Newton iterations.
+/// evenly spaced inputs and saves Newton iterations. A step that does not
+/// converge from either warm start is subdivided (halved down to
+/// [`MIN_SUBSTEP`] of it) from the last solved pose, so a sweep fails only
+/// where the mechanism stops assembling or locks, not where it was asked
+/// to step too far; the pose reported is the one at the requested input.
 pub fn sweep_from(
     l: &Linkage,
     inputs: &[PoseInput],
@@ -1230,6 +1234,7 @@ pub fn sweep_from(
     let mut out = Vec::with_capacity(inputs.len());
     let mut plan: Option<SolvePlan> = None;
     let mut cache = SolveCache::default();
+    let mut last_input: Option<&PoseInput> = None;
     for (i, inp) in inputs.iter().enumerate() {
         let warm = match &prev {
             Some(p) => extrapolate(p, &last),
@@ -1248,15 +1253,154 @@ pub fn sweep_from(
             // The prediction overshot (near a limit): retry from the last pose.
             r = solve(&last);
         }
+        if r.is_err()
+            && let Some(a) = last_input
+            && let Some(s) = subdivided(l, a, &last, inp, params, &label(i))
+        {
+            // The step was too long for Newton: reached in shorter steps
+            // along the straight line of driver values.
+            r = Ok(s);
+        }
         match &r {
             Ok(s) => {
                 prev = Some(std::mem::replace(&mut last, s.pose.clone()));
+                last_input = Some(inp);
             }
             Err(_) => prev = None,
         }
         out.push(r);
     }
     out
+}
+
+/// Driver values a fraction `t` of the way from `a` to `b` (linear in every
+/// value; a road-plane normal is interpolated and renormalised). `None` when
+/// the two inputs do not have the same drivers in the same order.
+pub fn interpolate_input(a: &PoseInput, b: &PoseInput, t: f64) -> Option<PoseInput> {
+    if a.drivers.len() != b.drivers.len() {
+        return None;
+    }
+    let lerp = |x: f64, y: f64| x + (y - x) * t;
+    let drivers = a
+        .drivers
+        .iter()
+        .zip(&b.drivers)
+        .map(|(da, db)| match (da, db) {
+            (
+                Driver::JointAngle { joint, angle_rad },
+                Driver::JointAngle {
+                    joint: j2,
+                    angle_rad: b2,
+                },
+            ) if joint == j2 => Some(Driver::JointAngle {
+                joint: *joint,
+                angle_rad: lerp(*angle_rad, *b2),
+            }),
+            (
+                Driver::JointSlide { joint, travel_m },
+                Driver::JointSlide {
+                    joint: j2,
+                    travel_m: b2,
+                },
+            ) if joint == j2 => Some(Driver::JointSlide {
+                joint: *joint,
+                travel_m: lerp(*travel_m, *b2),
+            }),
+            (
+                Driver::PointHeight { body, point, z_m },
+                Driver::PointHeight {
+                    body: b2,
+                    point: p2,
+                    z_m: z2,
+                },
+            ) if body == b2 && point == p2 => Some(Driver::PointHeight {
+                body: *body,
+                point: *point,
+                z_m: lerp(*z_m, *z2),
+            }),
+            (
+                Driver::Distance {
+                    bodies,
+                    points,
+                    length_m,
+                },
+                Driver::Distance {
+                    bodies: b2,
+                    points: p2,
+                    length_m: l2,
+                },
+            ) if bodies == b2 && points == p2 => Some(Driver::Distance {
+                bodies: *bodies,
+                points: *points,
+                length_m: lerp(*length_m, *l2),
+            }),
+            (
+                Driver::WheelOnPlane {
+                    wheel,
+                    normal,
+                    offset_m,
+                },
+                Driver::WheelOnPlane {
+                    wheel: w2,
+                    normal: n2,
+                    offset_m: o2,
+                },
+            ) if wheel == w2 => {
+                let n = normal.into_inner() * (1.0 - t) + n2.into_inner() * t;
+                (n.norm() > 1e-12).then(|| Driver::WheelOnPlane {
+                    wheel: *wheel,
+                    normal: Unit::new_normalize(n),
+                    offset_m: lerp(*offset_m, *o2),
+                })
+            }
+            _ => None,
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some(PoseInput { drivers })
+}
+
+/// Finest fraction of a sweep step [`sweep_from`] subdivides to: 1/64.
+pub const MIN_SUBSTEP: f64 = 1.0 / 64.0;
+
+/// Solves `target` from a pose solved for `from` in steps along the straight
+/// line of driver values, halving a step that does not converge and
+/// doubling it again after a success, down to [`MIN_SUBSTEP`] of the whole.
+/// The continuous solution through well-conditioned poses is followed; a
+/// toggle or lock-out on the way stops it (`None`).
+fn subdivided(
+    l: &Linkage,
+    from: &PoseInput,
+    start: &Pose,
+    target: &PoseInput,
+    params: &SolverParams,
+    label: &str,
+) -> Option<SolvedPose> {
+    let mut t: f64 = 0.0;
+    let mut h: f64 = 0.5;
+    let mut pose = start.clone();
+    let mut iterations = 0;
+    while t < 1.0 {
+        let next = (t + h).min(1.0);
+        let inp = interpolate_input(from, target, next)?;
+        match solve_pose(l, &inp, &pose, params, label) {
+            Ok(s) => {
+                iterations += s.iterations;
+                if next >= 1.0 {
+                    return Some(SolvedPose { iterations, ..s });
+                }
+                pose = s.pose;
+                t = next;
+                h = (2.0 * h).min(1.0 - t);
+            }
+            Err(_) => {
+                h *= 0.5;
+                if h < MIN_SUBSTEP * (1.0 - 1e-12) {
+                    return None;
+                }
+            }
+        }
+    }
+    None
 }
 
 /// Secant extrapolation `b + (b − a)` of two poses.
