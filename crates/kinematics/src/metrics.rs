@@ -369,7 +369,8 @@ pub fn front_view_arm_line(
 /// ([`front_view_arm_line`]) in the transverse plane through the wheel
 /// centre ([`front_view_plane_x`]), i.e. where the line common to the two
 /// arm planes pierces that plane. Also returns the two arm lines. `None`
-/// when the carrier is not held by two such arms.
+/// when the carrier is not held by two such arms (of more than two, the two
+/// pivoted on the ground body are taken).
 pub fn carrier_instant_centre(
     l: &Linkage,
     pose: &Pose,
@@ -402,11 +403,17 @@ pub fn carrier_instant_centre(
         let at = pose.body(pb).point(&pivot.at);
         let axis = pose.body(pb).dir(&pivot.axis);
         let ball = pose.body(carrier).point(&j.at);
-        lines.push(front_view_arm_line(&at, &axis, &ball, plane_x)?);
+        lines.push((pb, front_view_arm_line(&at, &axis, &ball, plane_x)?));
+    }
+    // A tie rod on a revolute joint also looks like an arm: when there are
+    // more than two, the control arms are the two pivoted on the ground body.
+    if lines.len() > 2 {
+        lines.retain(|(pb, _)| pb.0 == 0);
     }
     if lines.len() != 2 {
         return None;
     }
+    let lines: Vec<ArmLine> = lines.into_iter().map(|(_, l)| l).collect();
     let ic = intersect(lines[0].0, lines[0].1, lines[1].0, lines[1].1);
     Some((ic, [lines[0], lines[1]]))
 }

@@ -312,8 +312,17 @@ fn kinematics_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) 
             for r in &rows {
                 match r.min_found_mm {
                     Some(d) => t.push_str(&format!(
-                        "  {} – {}: min {d:.1} (required {:.1}) at handlebar {:+.1}°, travel {:+.1} mm, {} poses: {}\n",
-                        r.parts[0], r.parts[1], r.min_required_mm, r.at_handlebar_deg, r.at_travel_mm, r.poses, r.verdict
+                        "  {} – {}: min {d:.1} (required {:.1}) at {}, travel {:+.1} mm, {} poses: {}\n",
+                        r.parts[0],
+                        r.parts[1],
+                        r.min_required_mm,
+                        match (r.at_handlebar_deg, r.at_rack_mm) {
+                            (_, Some(x)) => format!("rack {x:+.1} mm"),
+                            (h, None) => format!("handlebar {:+.1}°", h.unwrap_or(0.0)),
+                        },
+                        r.at_travel_mm,
+                        r.poses,
+                        r.verdict
                     )),
                     None => t.push_str(&format!("  {} – {}: not computed: {}\n", r.parts[0], r.parts[1], r.verdict)),
                 }
@@ -405,7 +414,22 @@ fn kinematics_sweep(
                 rows.len()
             );
         }
-        let failed = rows.iter().filter(|r| r.error.is_some()).count();
+        let beyond = rows.iter().filter(|r| !r.beyond_stroke.is_empty()).count();
+        if beyond > 0 {
+            let _ = writeln!(
+                err,
+                "{}: [{}] warning: {beyond} of {} poses lie beyond the stroke (see the `beyond_stroke` column)",
+                a.file.display(),
+                s.id.key(),
+                rows.len()
+            );
+        }
+        // A pose beyond the stroke that does not assemble is a warning; a
+        // pose within it that fails (after the step was subdivided) is an error.
+        let failed = rows
+            .iter()
+            .filter(|r| r.error.is_some() && r.beyond_stroke.is_empty())
+            .count();
         if failed > 0 {
             let _ = writeln!(
                 err,

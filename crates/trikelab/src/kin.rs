@@ -466,6 +466,35 @@ impl Setup {
     pub fn steers(&self) -> bool {
         self.roles.contains(&Role::Steer)
     }
+
+    /// Whether the steering input is a rack (a prismatic joint's travel, m)
+    /// rather than a handlebar angle (rad).
+    pub fn rack(&self) -> bool {
+        self.base
+            .iter()
+            .any(|d| matches!(d, Driver::JointSlide { .. }))
+            && self.steers()
+    }
+}
+
+/// The steering input in the unit of its joint, for messages: `rack
+/// 30.0 mm` for a prismatic steering joint (value in m), `handlebar 1.7°`
+/// for a revolute one (value in rad), with `decimals` decimals.
+pub fn steer_label(rack: bool, value: f64, decimals: usize) -> String {
+    if rack {
+        format!("rack {:.*} mm", decimals, value * 1e3)
+    } else {
+        format!("handlebar {:.*}°", decimals, value.to_degrees())
+    }
+}
+
+/// A steering input in report units: mm of rack travel or deg of handlebar.
+pub fn steer_report_value(rack: bool, value: f64) -> f64 {
+    if rack {
+        value * 1e3
+    } else {
+        value.to_degrees()
+    }
 }
 
 /// Geometry of one wheel, in report units (deg, mm).
@@ -563,8 +592,12 @@ pub struct RatioRow {
 /// Steering at full lock.
 #[derive(Debug, Clone, Serialize)]
 pub struct LockRow {
-    /// Handlebar angle, deg.
-    pub handlebar_deg: f64,
+    /// Handlebar angle, deg (handlebar steering; absent for a rack).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub handlebar_deg: Option<f64>,
+    /// Rack travel, mm (rack steering; absent for a handlebar).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rack_mm: Option<f64>,
     /// Inner wheel steer, deg.
     pub inner_deg: f64,
     /// Outer wheel steer, deg.
@@ -577,8 +610,44 @@ pub struct LockRow {
     pub percent_simple: f64,
     /// Ackermann percentage, exact definition.
     pub percent_exact: f64,
-    /// Turning radius of the outer front contact point, mm.
+    /// Turning radius of the outer front contact point, mm (the same figure
+    /// as `outer_front_radius_mm`; the name study files read).
     pub turning_radius_mm: f64,
+    /// Turning radius of the outer front contact point about the turn
+    /// centre, mm.
+    pub outer_front_radius_mm: f64,
+    /// Turning radius of the rear contact (the rear-centre radius the
+    /// paper's requirement reads), mm.
+    pub rear_centre_radius_mm: f64,
+    /// Kerb-to-kerb turning circle (diameter), mm.
+    pub kerb_to_kerb_diameter_mm: f64,
+}
+
+/// One roll centre of a two-wheel section and its migration.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RollCentre {
+    /// At the design position, (y, z) mm; None at infinity or undefined.
+    pub design_mm: Option<[f64; 2]>,
+    /// Range (min, max) of its height over ± stroke of parallel travel, mm.
+    pub height_over_travel_mm: Option<[f64; 2]>,
+    /// Range of its height above the road over ± 5° of body roll (both
+    /// wheels on the road, as in the tilt sweep), mm.
+    pub height_over_roll_mm: Option<[f64; 2]>,
+    /// Range of its lateral position (body y) over that roll, mm.
+    pub y_over_roll_mm: Option<[f64; 2]>,
+}
+
+/// Geometric and kinematic roll centres of a two-wheel section
+/// (docs/models.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct RollCentreRow {
+    /// Geometric: where the lines from each contact through its carrier's
+    /// front-view instant centre cross.
+    pub geometric: RollCentre,
+    /// Kinematic: the point the body rolls about for a small roll with both
+    /// contacts on the road and not sliding sideways, from the linkage's
+    /// velocities.
+    pub kinematic: RollCentre,
 }
 
 /// Kinematics of one section.
@@ -606,8 +675,12 @@ pub struct SectionKinematics {
     pub rates: Vec<RateRow>,
     /// Instant centres.
     pub instant_centres: Vec<InstantCentreRow>,
-    /// Kinematic roll centre height, mm (two-wheel sections with finite roll centre).
+    /// Geometric roll centre height, mm (two-wheel sections with a finite
+    /// geometric roll centre): kept under its former name.
     pub roll_centre_height_mm: Option<f64>,
+    /// Geometric and kinematic roll centres and their migration (two-wheel
+    /// sections whose wheels both have a front-view instant centre).
+    pub roll_centres: Option<RollCentreRow>,
     /// Velocity ratios of springs and dampers.
     pub ratios: Vec<RatioRow>,
     /// Largest toe change over ± stroke of parallel travel, deg.
@@ -620,6 +693,8 @@ pub struct SectionKinematics {
     pub contact_x_change_mm: Option<f64>,
     /// Full lock (left turn).
     pub lock: Option<LockRow>,
+    /// Whether the steering input is a rack (mm) rather than a handlebar (deg).
+    pub rack_steering: bool,
 }
 
 /// Kinematics of the whole vehicle.
@@ -637,18 +712,21 @@ fn all_travel(w: f64) -> impl Fn(&str) -> f64 {
 
 /// Analyses every section with a mechanism.
 pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
-    let rear_x = v
+    let rear_contact = v
         .rear
         .wheels
         .first()
-        .map(|w| w.design_contact_m().x)
-        .unwrap_or(0.0);
+        .map(|w| {
+            let c = w.design_contact_m();
+            nalgebra::Vector2::new(c.x, c.y)
+        })
+        .unwrap_or_else(nalgebra::Vector2::zeros);
     let mut sections = Vec::new();
     for s in v.sections() {
         if s.links.is_empty() {
             continue;
         }
-        sections.push(analyse_section(s, rear_x)?);
+        sections.push(analyse_section(s, rear_contact)?);
     }
     Ok(KinematicsReport {
         vehicle: v.name.clone(),
@@ -656,7 +734,10 @@ pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
     })
 }
 
-fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String> {
+fn analyse_section(
+    s: &Section,
+    rear_contact: nalgebra::Vector2<f64>,
+) -> Result<SectionKinematics, String> {
     let st = setup(s)?;
     let l = &st.linkage;
     let design_in = st.input(0.0, &all_travel(0.0));
@@ -761,6 +842,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         },
         _ => None,
     };
+    let roll_centres = roll_centre_row(s, &st, &design_in, &design.pose);
     // Velocity ratios along parallel travel of every wheel of the section.
     let mut ratios = Vec::new();
     let travel_w: Vec<f64> = st
@@ -862,6 +944,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
     // Full lock, left turn.
     let lock = match (&s.steering, wheels.as_slice()) {
         (Some(steer), [(_, a), (_, b)]) if st.steers() => {
+            let rack = st.rack();
             let n = 20;
             let mut warm = design.pose.clone();
             let mut last = None;
@@ -871,7 +954,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                 match st.solve(
                     &inp,
                     &warm,
-                    &format!("{} handlebar {:.1}°", s.id.key(), ang.to_degrees()),
+                    &format!("{} {}", s.id.key(), steer_label(rack, ang, 1)),
                 ) {
                     Ok(sol) => {
                         warm = sol.pose.clone();
@@ -887,8 +970,9 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                 } else {
                     (gb, ga)
                 };
-                metrics::ackermann(&left, &right, rear_x).map(|ak| LockRow {
-                    handlebar_deg: ang.to_degrees(),
+                metrics::ackermann(&left, &right, rear_contact).map(|ak| LockRow {
+                    handlebar_deg: (!rack).then(|| ang.to_degrees()),
+                    rack_mm: rack.then_some(ang * 1e3),
                     inner_deg: ak.inner_rad.to_degrees(),
                     outer_deg: ak.outer_rad.to_degrees(),
                     ideal_outer_deg: ak.ideal_outer_rad.to_degrees(),
@@ -896,6 +980,9 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                     percent_simple: ak.percent_simple,
                     percent_exact: ak.percent_exact,
                     turning_radius_mm: ak.outer_radius_m * 1e3,
+                    outer_front_radius_mm: ak.outer_radius_m * 1e3,
+                    rear_centre_radius_mm: ak.rear_centre_radius_m * 1e3,
+                    kerb_to_kerb_diameter_mm: ak.kerb_to_kerb_diameter_m * 1e3,
                 })
             })
         }
@@ -914,12 +1001,129 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         rates,
         instant_centres: ics,
         roll_centre_height_mm,
+        roll_centres,
         ratios,
         max_toe_change_deg,
         track_change_mm,
         contact_x_change_mm,
         lock,
+        rack_steering: st.rack(),
     })
+}
+
+/// Roll centres of a two-wheel section whose two wheel travels are driven:
+/// at the design position, over ± stroke of parallel travel (13 poses each
+/// way) and over ± 5° of body roll (1° steps, both wheels on the road).
+fn roll_centre_row(
+    s: &Section,
+    st: &Setup,
+    design_in: &PoseInput,
+    design: &Pose,
+) -> Option<RollCentreRow> {
+    let l = &st.linkage;
+    if l.wheels.len() != 2 {
+        return None;
+    }
+    let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
+    let k0 = st
+        .roles
+        .iter()
+        .position(|r| *r == Role::Travel(names[0].clone()))?;
+    let k1 = st
+        .roles
+        .iter()
+        .position(|r| *r == Role::Travel(names[1].clone()))?;
+    let wheels = [WheelId(0), WheelId(1)];
+    let at = |inp: &PoseInput, p: &Pose| metrics::roll_centres(l, inp, p, wheels, [k0, k1]);
+    let geo_point = |g: Option<FrontViewPoint>| match g {
+        Some(FrontViewPoint::Finite(p)) => Some(p),
+        _ => None,
+    };
+    // Rounding noise (−1e−15 m) is shown as 0, not "−0.0".
+    let clean = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
+    let mm = |p: nalgebra::Vector2<f64>| [clean(p.x) * 1e3, clean(p.y) * 1e3];
+    let d = at(design_in, design);
+    let mut row = RollCentreRow {
+        geometric: RollCentre {
+            design_mm: geo_point(d.geometric).map(mm),
+            ..Default::default()
+        },
+        kinematic: RollCentre {
+            design_mm: d.kinematic.map(mm),
+            ..Default::default()
+        },
+    };
+    let widen = |r: &mut Option<[f64; 2]>, v: Option<f64>| {
+        if let Some(v) = v {
+            let v = clean(v) * 1e3;
+            *r = Some(r.map_or([v, v], |r| [r[0].min(v), r[1].max(v)]));
+        }
+    };
+    let params = SolverParams::default();
+    let stroke = s.stroke_m.unwrap_or(0.03);
+    let mut seeds = vec![d];
+    for dir in [1.0, -1.0] {
+        let inputs: Vec<PoseInput> = (1..=12)
+            .map(|i| st.input(0.0, &all_travel(dir * stroke * i as f64 / 12.0)))
+            .collect();
+        let res = trike_kinematics::solve::sweep_from(l, &inputs, design, &params, &|i| {
+            format!(
+                "{} travel {:.1} mm",
+                s.id.key(),
+                dir * stroke * (i + 1) as f64 / 12.0 * 1e3
+            )
+        });
+        for (inp, r) in inputs.iter().zip(res) {
+            if let Ok(sol) = r {
+                seeds.push(at(inp, &sol.pose));
+            }
+        }
+    }
+    for rc in &seeds {
+        widen(
+            &mut row.geometric.height_over_travel_mm,
+            geo_point(rc.geometric).map(|p| p.y),
+        );
+        widen(
+            &mut row.kinematic.height_over_travel_mm,
+            rc.kinematic.map(|p| p.y),
+        );
+    }
+    // Body roll: the road rolled by φ about x through the origin, as seen
+    // from the body; heights above that road.
+    for dir in [1.0, -1.0] {
+        let steps: Vec<Step> = (0..=5)
+            .map(|i| Step {
+                steer: 0.0,
+                travel: vec![f64::NAN; 2],
+                tilt: Some(dir * (i as f64).to_radians()),
+            })
+            .collect();
+        let inputs: Vec<PoseInput> = steps.iter().map(|x| step_input(st, l, &names, x)).collect();
+        let res = trike_kinematics::solve::sweep_from(l, &inputs, design, &params, &|i| {
+            format!("{} roll {:.0}°", s.id.key(), dir * i as f64)
+        });
+        for ((inp, stp), r) in inputs.iter().zip(&steps).zip(res) {
+            let Ok(sol) = r else { continue };
+            let phi = stp.tilt.unwrap_or(0.0);
+            let height = |p: nalgebra::Vector2<f64>| p.x * phi.sin() + p.y * phi.cos();
+            let rc = at(inp, &sol.pose);
+            widen(
+                &mut row.geometric.height_over_roll_mm,
+                geo_point(rc.geometric).map(height),
+            );
+            widen(
+                &mut row.geometric.y_over_roll_mm,
+                geo_point(rc.geometric).map(|p| p.x),
+            );
+            widen(
+                &mut row.kinematic.height_over_roll_mm,
+                rc.kinematic.map(height),
+            );
+            widen(&mut row.kinematic.y_over_roll_mm, rc.kinematic.map(|p| p.x));
+        }
+    }
+    Some(row)
 }
 
 fn marker(
@@ -999,7 +1203,12 @@ pub fn render_text(r: &KinematicsReport) -> String {
             if let Some(k) = rr.steer_ratio {
                 let _ = write!(
                     o,
-                    ", steer gain {k:.4} (wheel rad per rad of handlebar, or per m of rack)"
+                    ", steer gain {k:.4} ({})",
+                    if s.rack_steering {
+                        "wheel rad per m of rack"
+                    } else {
+                        "wheel rad per rad of handlebar"
+                    }
                 );
             }
             let _ = writeln!(o);
@@ -1027,8 +1236,34 @@ pub fn render_text(r: &KinematicsReport) -> String {
             }
             let _ = writeln!(o);
         }
-        if let Some(h) = s.roll_centre_height_mm {
-            let _ = writeln!(o, "  kinematic roll centre height {h:.1} mm");
+        if let Some(rc) = &s.roll_centres {
+            let p = |x: Option<[f64; 2]>| {
+                x.map_or("at infinity".to_string(), |p| {
+                    format!("at y {:.1} z {:.1} mm", p[0], p[1])
+                })
+            };
+            let range = |x: Option<[f64; 2]>| {
+                x.map_or("—".to_string(), |r| {
+                    format!("{:.1} … {:.1} mm", r[0], r[1])
+                })
+            };
+            if rc.geometric.design_mm.is_some() || rc.geometric.height_over_travel_mm.is_some() {
+                let _ = writeln!(
+                    o,
+                    "  geometric roll centre {} (height over ± stroke {}, over ± 5° roll {})",
+                    p(rc.geometric.design_mm),
+                    range(rc.geometric.height_over_travel_mm),
+                    range(rc.geometric.height_over_roll_mm)
+                );
+            }
+            let _ = writeln!(
+                o,
+                "  kinematic roll centre {} (height over ± stroke {}, over ± 5° roll {}, lateral {})",
+                p(rc.kinematic.design_mm),
+                range(rc.kinematic.height_over_travel_mm),
+                range(rc.kinematic.height_over_roll_mm),
+                range(rc.kinematic.y_over_roll_mm)
+            );
         }
         for v in &s.ratios {
             let _ = write!(
@@ -1057,17 +1292,24 @@ pub fn render_text(r: &KinematicsReport) -> String {
             );
         }
         if let Some(k) = &s.lock {
+            let input = match (k.handlebar_deg, k.rack_mm) {
+                (_, Some(r)) => format!("rack {r:.1} mm"),
+                (Some(h), _) => format!("{h:.1}°"),
+                _ => String::new(),
+            };
             let _ = writeln!(
                 o,
-                "  full lock {:.1}°: inner {:.2}° outer {:.2}° (Ackermann {:.2}°, error {:+.2}°, {:.0} % simple / {:.0} % exact); turning radius {:.0} mm",
-                k.handlebar_deg,
+                "  full lock {}: inner {:.2}° outer {:.2}° (Ackermann {:.2}°, error {:+.2}°, {:.0} % simple / {:.0} % exact); turning radius: rear centre {:.0} mm, outer front contact {:.0} mm; kerb-to-kerb turning circle {:.0} mm",
+                input,
                 k.inner_deg,
                 k.outer_deg,
                 k.ideal_outer_deg,
                 k.error_deg,
                 k.percent_simple,
                 k.percent_exact,
-                k.turning_radius_mm
+                k.rear_centre_radius_mm,
+                k.outer_front_radius_mm,
+                k.kerb_to_kerb_diameter_mm
             );
         }
     }
@@ -1095,8 +1337,9 @@ pub enum SweepKind {
 /// One pose of a sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepRow {
-    /// Handlebar angle, deg.
-    pub handlebar_deg: f64,
+    /// Steering input in the unit of its joint: handlebar angle, deg, or
+    /// rack travel, mm (the CSV column is `handlebar_deg` or `rack_mm`).
+    pub steer_input: f64,
     /// Travel of each wheel, mm (NaN when not driven).
     pub travel_mm: Vec<f64>,
     /// Body tilt, deg (tilt sweeps).
@@ -1113,6 +1356,10 @@ pub struct SweepRow {
     pub error: Option<String>,
     /// Joint motion limits of the file exceeded at this pose.
     pub limit_violations: Vec<String>,
+    /// Wheels whose travel at this pose lies beyond the section's stroke
+    /// (tilt sweeps, where the travel follows from the road), or, for a
+    /// pose that failed, the reason it is taken to lie beyond the stroke.
+    pub beyond_stroke: Vec<String>,
 }
 
 struct Step {
@@ -1186,7 +1433,7 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
     let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
     let stroke = s.stroke_m.unwrap_or(0.03);
     let lock = s.steering.as_ref().map_or(0.0, steer_lock);
-    let rack = s.steering.as_ref().is_some_and(|x| x.rack_lock_m.is_some());
+    let rack = st.rack();
     let nw = names.len();
     let two = nw == 2
         && names
@@ -1258,10 +1505,13 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             .collect();
         let res = trike_kinematics::solve::sweep(l, &inputs, &SolverParams::default(), &|k| {
             let st = &steps[idx[k]];
+            let tilt = st
+                .tilt
+                .map_or(String::new(), |p| format!(" tilt {:.1}°", p.to_degrees()));
             format!(
-                "{} handlebar {:.2}° travel {:?} mm",
+                "{} {}{tilt} travel {:?} mm",
                 s.id.key(),
-                st.steer.to_degrees(),
+                steer_label(rack, st.steer, 2),
                 st.travel
                     .iter()
                     .map(|t| (t * 1e4).round() / 10.0)
@@ -1299,16 +1549,12 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         .chain(s.dampers.iter().map(|x| x.name.clone()))
         .map(|n| (format!("{n}.from"), format!("{n}.to")))
         .collect();
-    let rows = steps
+    let mut rows: Vec<SweepRow> = steps
         .iter()
         .zip(solved)
         .map(|(stp, res)| {
             let mut row = SweepRow {
-                handlebar_deg: if rack {
-                    stp.steer * 1e3
-                } else {
-                    stp.steer.to_degrees()
-                },
+                steer_input: steer_report_value(rack, stp.steer),
                 travel_mm: stp.travel.iter().map(|t| t * 1e3).collect(),
                 tilt_deg: stp.tilt.map_or(0.0, f64::to_degrees),
                 wheels: None,
@@ -1317,6 +1563,7 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                 residual: f64::NAN,
                 error: None,
                 limit_violations: Vec::new(),
+                beyond_stroke: Vec::new(),
             };
             match res {
                 Some(Ok(sol)) => {
@@ -1340,6 +1587,19 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                     row.iterations = sol.iterations;
                     row.residual = sol.max_residual;
                     row.limit_violations = limit_violations(s, l, &sol.pose);
+                    if stp.tilt.is_some() {
+                        for (i, w) in l.wheels.iter().enumerate() {
+                            let t = sol.pose.body(w.body).point(&w.center).z - w.center.z;
+                            if t.abs() > stroke + 1e-12 {
+                                row.beyond_stroke.push(format!(
+                                    "{} travel {:+.1} mm beyond the ± {:.1} mm stroke",
+                                    names[i],
+                                    t * 1e3,
+                                    stroke * 1e3
+                                ));
+                            }
+                        }
+                    }
                 }
                 Some(Err(e)) => row.error = Some(e),
                 None => row.error = Some("not solved".into()),
@@ -1347,6 +1607,26 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             row
         })
         .collect();
+    // A failed pose outwards of a solved one already beyond the stroke lies
+    // beyond the stroke too: the mechanism is asked for more than it has.
+    if kind != SweepKind::Grid && !rows.is_empty() {
+        let mid = rows.len() / 2;
+        let halves: [Vec<usize>; 2] = [(mid..rows.len()).collect(), (0..=mid).rev().collect()];
+        for half in halves {
+            let mut past: Option<String> = None;
+            for i in half {
+                let r = &mut rows[i];
+                if r.wheels.is_some() {
+                    if past.is_none() && !r.beyond_stroke.is_empty() {
+                        past = Some(r.beyond_stroke.join("; "));
+                    }
+                } else if let Some(p) = &past {
+                    r.beyond_stroke
+                        .push(format!("past a pose beyond the stroke ({p})"));
+                }
+            }
+        }
+    }
     Ok(rows)
 }
 
@@ -1390,9 +1670,9 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
     {
         let _ = write!(o, ",{e}_length_mm");
     }
-    o.push_str(",iterations,residual,error,limits\n");
+    o.push_str(",iterations,residual,error,limits,beyond_stroke\n");
     for r in rows {
-        let _ = write!(o, "{:.6}", r.handlebar_deg);
+        let _ = write!(o, "{:.6}", r.steer_input);
         for t in &r.travel_mm {
             let _ = write!(o, ",{t:.6}");
         }
@@ -1439,7 +1719,12 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             .unwrap_or("")
             .replace([',', '\n', '"'], " ");
         let lim = r.limit_violations.join("; ").replace([',', '\n', '"'], " ");
-        let _ = writeln!(o, ",{},{:.3e},{err},{lim}", r.iterations, r.residual);
+        let beyond = r.beyond_stroke.join("; ").replace([',', '\n', '"'], " ");
+        let _ = writeln!(
+            o,
+            ",{},{:.3e},{err},{lim},{beyond}",
+            r.iterations, r.residual
+        );
     }
     o
 }
@@ -1508,10 +1793,23 @@ fn design_input(l: &Linkage, s: &Section, roles: &[Role]) -> Option<PoseInput> {
     let mut drivers = Vec::new();
     for r in roles {
         drivers.push(match r {
-            Role::Steer => Driver::JointAngle {
-                joint: l.joint(&s.steering.as_ref()?.joint)?,
-                angle_rad: 0.0,
-            },
+            Role::Steer => {
+                let joint = l.joint(&s.steering.as_ref()?.joint)?;
+                // The driver follows the joint kind: a rack's travel, a
+                // handlebar's angle (an angle driver on a prismatic joint
+                // left the rack free: "singular Jacobian", issue 17).
+                if l.joints[joint.0].kind == JointKind::Prismatic {
+                    Driver::JointSlide {
+                        joint,
+                        travel_m: 0.0,
+                    }
+                } else {
+                    Driver::JointAngle {
+                        joint,
+                        angle_rad: 0.0,
+                    }
+                }
+            }
             Role::Travel(w) => {
                 let wh = &l.wheels[l.wheel(w)?.0];
                 Driver::PointHeight {
@@ -1603,7 +1901,12 @@ pub fn sensitivity(s: &Section) -> Result<SensitivityReport, String> {
         }));
     }
     if let Some(k) = roles.iter().position(|r| *r == Role::Steer) {
-        names.push(format!("{wname}.steer_ratio"));
+        // Wheel rad per rad of handlebar, or per m of rack travel.
+        names.push(if st.rack() {
+            format!("{wname}.steer_ratio_rad_per_m")
+        } else {
+            format!("{wname}.steer_ratio")
+        });
         fns.push(Box::new(move |l: &Linkage, inp: &PoseInput, p: &Pose| {
             let mut w = vec![0.0; inp.drivers.len()];
             w[k] = 1.0;
@@ -1755,7 +2058,7 @@ pub fn sweep_plots(
             ),
         ],
         SweepKind::Steer => {
-            let mut series = per_wheel(&|r, _| r.handlebar_deg, &|w| w.steer_deg);
+            let mut series = per_wheel(&|r, _| r.steer_input, &|w| w.steer_deg);
             if names.len() == 2 {
                 // Ideal outer angle for the inner wheel's angle: cot δo − cot δi = t/L.
                 let ideal: Vec<(f64, f64)> = rows
@@ -1766,17 +2069,17 @@ pub fn sweep_plots(
                         let wb =
                             0.5 * (l.contact_mm[0] + rr.contact_mm[0]) - rear_contact_x_m * 1e3;
                         let track = (l.contact_mm[1] - rr.contact_mm[1]).abs();
-                        let inner = if r.handlebar_deg >= 0.0 {
+                        let inner = if r.steer_input >= 0.0 {
                             l.steer_deg
                         } else {
                             rr.steer_deg
                         };
                         if inner.abs() < 1e-6 {
-                            return Some((r.handlebar_deg, 0.0));
+                            return Some((r.steer_input, 0.0));
                         }
                         let di = inner.abs().to_radians();
                         let o = (1.0 / (1.0 / di.tan() + track / wb)).atan().to_degrees();
-                        Some((r.handlebar_deg, o * inner.signum()))
+                        Some((r.steer_input, o * inner.signum()))
                     })
                     .collect();
                 series.push(Series {
@@ -1785,11 +2088,20 @@ pub fn sweep_plots(
                     dashed: true,
                 });
             }
+            let rack = s.steering.as_ref().is_some_and(|x| x.rack_lock_m.is_some());
             vec![(
                 "steer".to_string(),
                 line_plot(
-                    &format!("[{}] wheel steer vs handlebar", s.id.key()),
-                    "handlebar angle [deg]",
+                    &format!(
+                        "[{}] wheel steer vs {}",
+                        s.id.key(),
+                        if rack { "rack travel" } else { "handlebar" }
+                    ),
+                    if rack {
+                        "rack travel [mm]"
+                    } else {
+                        "handlebar angle [deg]"
+                    },
                     "wheel steer [deg]",
                     &series,
                 ),
@@ -1817,8 +2129,13 @@ pub struct ClearanceRow {
     pub min_required_mm: f64,
     /// Smallest separation found, mm (None when it could not be computed).
     pub min_found_mm: Option<f64>,
-    /// Where: handlebar angle (deg) and wheel travel (mm) of that pose.
-    pub at_handlebar_deg: f64,
+    /// Where: handlebar angle (deg) of that pose (handlebar steering; 0
+    /// without steering; absent for a rack).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_handlebar_deg: Option<f64>,
+    /// Where: rack travel (mm) of that pose (rack steering only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_rack_mm: Option<f64>,
     /// Wheel travel of that pose, mm (all wheels of the section together).
     pub at_travel_mm: f64,
     /// Poses examined.
@@ -1880,7 +2197,8 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
             parts: c.parts.clone(),
             min_required_mm: c.min_m * 1e3,
             min_found_mm: None,
-            at_handlebar_deg: 0.0,
+            at_handlebar_deg: Some(0.0),
+            at_rack_mm: None,
             at_travel_mm: 0.0,
             poses: 0,
             verdict: String::new(),
@@ -1905,7 +2223,7 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
             crate::spec::SectionId::Front => &v.front,
             crate::spec::SectionId::Rear => &v.rear,
         };
-        let result = (|| -> Result<(f64, f64, f64, usize), String> {
+        let result = (|| -> Result<(f64, f64, f64, usize, bool), String> {
             let st = setup(s)?;
             let l = &st.linkage;
             let (a, b) = (collider(v, l, &c.parts[0])?, collider(v, l, &c.parts[1])?);
@@ -1971,12 +2289,13 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
                     }
                 }
             }
-            Ok((best.0, best.1, best.2, n))
+            Ok((best.0, best.1, best.2, n, st.rack()))
         })();
         match result {
-            Ok((d, h, t, n)) if n > 0 => {
+            Ok((d, h, t, n, rack)) if n > 0 => {
                 row.min_found_mm = Some(d * 1e3);
-                row.at_handlebar_deg = h.to_degrees();
+                row.at_handlebar_deg = (!rack).then(|| h.to_degrees());
+                row.at_rack_mm = rack.then_some(h * 1e3);
                 row.at_travel_mm = t * 1e3;
                 row.poses = n;
                 row.verdict = if d <= 0.0 {
