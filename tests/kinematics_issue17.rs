@@ -362,3 +362,119 @@ fn research_turning_radii_are_consistent() {
     );
     assert!(k.rear_centre_radius_mm < k.outer_front_radius_mm);
 }
+
+/// Outputs with closed forms: a parallelogram front (arms parallel and
+/// equal, wheels translate relative to the body) rolls its wheels with the
+/// body, so camber to the road changes by ∓1°/° and there is no roll steer;
+/// the motion ratio is 1/VR and the wheel rate k/VR²; bump toe is bump steer
+/// with the toe-in sign of the side.
+#[test]
+fn rate_outputs_with_closed_forms() {
+    let v = spec::load(&root().join("configs/vehicles/reference_2f1r.toml")).unwrap();
+    let r = trikelab::kin::analyse(&v).unwrap();
+    let front = &r.sections[0];
+    let (l, rr) = (&front.rates[0], &front.rates[1]);
+    assert!(
+        (l.roll_camber_deg_per_deg.unwrap() + 1.0).abs() < 1e-6,
+        "{l:?}"
+    );
+    assert!(
+        (rr.roll_camber_deg_per_deg.unwrap() - 1.0).abs() < 1e-6,
+        "{rr:?}"
+    );
+    assert!(l.roll_steer_deg_per_deg.unwrap().abs() < 1e-6);
+    for x in &front.ratios {
+        assert!((x.motion_ratio * x.velocity_ratio - 1.0).abs() < 1e-12);
+    }
+    // The rig with a 30 N/mm spring: wheel rate 30 / VR².
+    let t = replace(
+        &shipped_text(RIG),
+        "to = { link = \"body\", point = \"spring_upper\" }",
+        "to = { link = \"body\", point = \"spring_upper\" }\nrate_n_per_mm = 30",
+    );
+    let v = spec::parse_str(&t, Path::new("rate.toml")).unwrap();
+    let r = trikelab::kin::analyse(&v).unwrap();
+    let s = &r.sections[0];
+    let vr = s.ratios[0].velocity_ratio;
+    assert!((s.ratios[0].wheel_rate_n_per_mm.unwrap() - 30.0 / (vr * vr)).abs() < 1e-9);
+    // Left wheel: toe-in = −steer; °/mm = °/m × 1e-3.
+    let w = &s.rates[0];
+    let bs = w.bump_steer_deg_per_m.unwrap();
+    assert!((w.bump_toe_deg_per_m.unwrap() + bs).abs() < 1e-9 && bs.abs() > 1.0);
+    assert!((w.bump_toe_deg_per_mm.unwrap() * 1e3 - w.bump_toe_deg_per_m.unwrap()).abs() < 1e-12);
+}
+
+/// Sweep ranges from the command line, in the units of the steering joint,
+/// and the new CSV columns; ranges without a sweep are a usage error.
+#[test]
+fn sweep_ranges_on_the_command_line() {
+    let (code, out, err) = trike(&["kinematics", RIG, "--sweep", "steer", "--steer=-30:30:10mm"]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().skip(2).collect();
+    let rack: Vec<f64> = lines
+        .iter()
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(rack.len(), 7);
+    for (i, x) in rack.iter().enumerate() {
+        assert!((x - (-30.0 + 10.0 * i as f64)).abs() < 1e-9, "{rack:?}");
+    }
+    let (code, out, err) = trike(&[
+        "kinematics",
+        "configs/vehicles/research_2f1r.toml",
+        "--sweep",
+        "travel",
+        "--travel=-10:20:5mm",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let front: Vec<&str> = out
+        .split("# section rear")
+        .next()
+        .unwrap()
+        .lines()
+        .collect();
+    let header: Vec<&str> = front[1].split(',').collect();
+    for c in [
+        "front_l_mechanical_trail_mm",
+        "front_l_kingpin_offset_mm",
+        "front_spring_velocity_ratio",
+        "beyond_stroke",
+    ] {
+        assert!(header.contains(&c), "no column {c}");
+    }
+    assert_eq!(front.len() - 2, 7);
+    let vr = header
+        .iter()
+        .position(|h| *h == "front_spring_velocity_ratio")
+        .unwrap();
+    let t = header
+        .iter()
+        .position(|h| *h == "travel_front_l_mm")
+        .unwrap();
+    let design = front[2..]
+        .iter()
+        .find(|l| l.split(',').nth(t) == Some("0"))
+        .unwrap();
+    let v: f64 = design.split(',').nth(vr).unwrap().parse().unwrap();
+    assert!((v - 1.165).abs() < 5e-4, "{v}");
+    let (code, out, err) = trike(&[
+        "kinematics",
+        "configs/vehicles/research_2f1r.toml",
+        "--sweep",
+        "tilt",
+        "--roll=10:30:10",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().skip(2).count(), 3);
+    let (code, _, err) = trike(&["kinematics", RIG, "--travel=-10:10:1mm"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--sweep"), "{err}");
+    let (code, _, err) = trike(&[
+        "kinematics",
+        RIG,
+        "--sweep",
+        "travel",
+        "--travel=-10mm:10:1m",
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -95,6 +95,17 @@ pub struct KinematicsArgs {
     /// Check every `[[clearances]]` pair over the travel × handlebar envelope.
     #[arg(long)]
     pub clearance: bool,
+    /// Sweep wheel travel START:STOP:STEP (bare numbers m; a unit after the
+    /// last part applies to all: `-40:40:1mm`). Default ± stroke.
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::units::parse_length_range)]
+    pub travel: Option<[f64; 3]>,
+    /// Sweep steering input START:STOP:STEP: handlebar angle (bare deg,
+    /// `-30:30:0.5`) or rack travel (bare m, `-30:30:0.5mm`). Default ± lock.
+    #[arg(long, allow_hyphen_values = true)]
+    pub steer: Option<String>,
+    /// Tilt sweep body roll START:STOP:STEP (bare deg, `-30:30:1`). Default ± 40°.
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::units::parse_angle_range)]
+    pub roll: Option<[f64; 3]>,
 }
 
 /// Output format.
@@ -298,7 +309,24 @@ fn springs_cmd(a: &SpringsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32
     0
 }
 
+/// `--travel`, `--steer` and `--roll` set the ranges of a sweep: given
+/// without `--sweep` (or to `trike sensitivity`) they would be ignored.
+fn ranges_without_sweep(a: &KinematicsArgs, cmd: &str, err: &mut dyn Write) -> bool {
+    let given = a.travel.is_some() || a.steer.is_some() || a.roll.is_some();
+    if given && (a.sweep.is_none() || cmd == "sensitivity") {
+        let _ = writeln!(
+            err,
+            "error: --travel, --steer and --roll set the ranges of `trike kinematics --sweep KIND`; {cmd} without a sweep does not use them"
+        );
+        return true;
+    }
+    false
+}
+
 fn kinematics_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    if ranges_without_sweep(a, "kinematics", err) {
+        return EXIT_USAGE;
+    }
     let Some(v) = load_vehicle(&a.file, err) else {
         return EXIT_INVALID;
     };
@@ -350,6 +378,9 @@ fn kinematics_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) 
 }
 
 fn sensitivity_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    if ranges_without_sweep(a, "sensitivity", err) {
+        return EXIT_USAGE;
+    }
     let Some(v) = load_vehicle(&a.file, err) else {
         return EXIT_INVALID;
     };
@@ -393,7 +424,12 @@ fn kinematics_sweep(
         if s.links.is_empty() {
             continue;
         }
-        let rows = match crate::kin::run_sweep(s, kind) {
+        let ranges = crate::kin::SweepRanges {
+            travel_m: a.travel,
+            steer: a.steer.clone(),
+            roll_deg: a.roll,
+        };
+        let rows = match crate::kin::run_sweep_with(s, kind, &ranges) {
             Ok(r) => r,
             Err(e) => {
                 skipped.push(e);

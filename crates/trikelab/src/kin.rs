@@ -555,10 +555,21 @@ pub struct RateRow {
     /// Bump steer, deg per m of the wheel's own travel (None when the
     /// wheel's travel is not a driven coordinate).
     pub bump_steer_deg_per_m: Option<f64>,
+    /// Bump steer as toe change, deg per m of the wheel's own travel
+    /// (toe-in positive on both sides, as LSA and Adams/Car report it).
+    pub bump_toe_deg_per_m: Option<f64>,
+    /// The same, deg per mm.
+    pub bump_toe_deg_per_mm: Option<f64>,
     /// Camber gain, deg per m of the wheel's own travel.
     pub camber_gain_deg_per_m: Option<f64>,
     /// Steer ratio: wheel steer per handlebar angle (None without steering).
     pub steer_ratio: Option<f64>,
+    /// Roll steer: wheel steer (relative to the body) per degree of body
+    /// roll with both wheels on the road, deg/deg (two-wheel sections).
+    pub roll_steer_deg_per_deg: Option<f64>,
+    /// Roll camber: camber relative to the road per degree of body roll,
+    /// deg/deg (two-wheel sections).
+    pub roll_camber_deg_per_deg: Option<f64>,
 }
 
 /// Front-view instant centre and tie-rod alignment of a wheel carrier.
@@ -585,6 +596,12 @@ pub struct RatioRow {
     /// Wheel velocity over compression velocity when every wheel of the
     /// section moves together (parallel travel), at the design position.
     pub velocity_ratio: f64,
+    /// Installation (motion) ratio: compression per unit of wheel travel,
+    /// 1 / velocity ratio.
+    pub motion_ratio: f64,
+    /// Wheel rate of a spring with a rate in the file: rate / VR², N/mm
+    /// (each wheel of the section moving together; dampers: None).
+    pub wheel_rate_n_per_mm: Option<f64>,
     /// Design value typed in the file, if any.
     pub file_value: Option<f64>,
 }
@@ -775,6 +792,7 @@ fn analyse_section(
         .collect();
     // Rates by implicit differentiation along single-wheel travel and steer.
     let mut rates = Vec::new();
+    let roll_rates = roll_coefficients(s, &st, &design.pose);
     for (n, w) in &wheels {
         let k = st.roles.iter().position(|r| *r == Role::Travel(n.clone()));
         let steer_k = st.roles.iter().position(|r| *r == Role::Steer);
@@ -788,11 +806,17 @@ fn analyse_section(
         };
         let steer = |p: &Pose| geo(p, *w).steer_rad;
         let camber = |p: &Pose| geo(p, *w).camber_rad;
+        let toe = |p: &Pose| geo(p, *w).toe_rad;
+        let bump_toe = along(k, &toe).map(f64::to_degrees);
         rates.push(RateRow {
             wheel: n.clone(),
             bump_steer_deg_per_m: along(k, &steer).map(f64::to_degrees),
+            bump_toe_deg_per_m: bump_toe,
+            bump_toe_deg_per_mm: bump_toe.map(|x| x * 1e-3),
             camber_gain_deg_per_m: along(k, &camber).map(f64::to_degrees),
             steer_ratio: along(steer_k, &steer),
+            roll_steer_deg_per_deg: roll_rates.get(w.0).and_then(|r| r.0),
+            roll_camber_deg_per_deg: roll_rates.get(w.0).and_then(|r| r.1),
         });
     }
     // Instant centres and roll centre.
@@ -866,9 +890,9 @@ fn analyse_section(
         let elements = s
             .springs
             .iter()
-            .map(|x| (&x.name, x.velocity_ratio))
-            .chain(s.dampers.iter().map(|x| (&x.name, None)));
-        for (name, file_value) in elements {
+            .map(|x| (&x.name, x.velocity_ratio, x.rate_n_per_m))
+            .chain(s.dampers.iter().map(|x| (&x.name, None, None)));
+        for (name, file_value, rate) in elements {
             let (a, b) = (
                 marker(l, &format!("{name}.from")),
                 marker(l, &format!("{name}.to")),
@@ -877,9 +901,12 @@ fn analyse_section(
                 let len = |p: &Pose| metrics::point_distance(p, (a.0, &a.1), (b.0, &b.1));
                 let dl = derivative_along(&design.pose, &dq, &len);
                 if dl.abs() > 1e-12 {
+                    let vr = -1.0 / dl;
                     ratios.push(RatioRow {
                         element: name.clone(),
-                        velocity_ratio: -1.0 / dl,
+                        velocity_ratio: vr,
+                        motion_ratio: 1.0 / vr,
+                        wheel_rate_n_per_mm: rate.map(|k| k / (vr * vr) * 1e-3),
                         file_value,
                     });
                 }
@@ -1009,6 +1036,67 @@ fn analyse_section(
         lock,
         rack_steering: st.rack(),
     })
+}
+
+/// Camber of a wheel relative to a road of unit normal `n` (body frame), rad,
+/// top outboard positive (the wheel's inclination to the road).
+fn road_camber(l: &Linkage, pose: &Pose, w: WheelId, n: &nalgebra::Vector3<f64>) -> f64 {
+    let wh = &l.wheels[w.0];
+    let mut a = pose.body(wh.body).dir(&wh.spin_axis);
+    let out = if metrics::side(l, w) < 0.0 { -1.0 } else { 1.0 };
+    if a.y * out < 0.0 {
+        a = -a;
+    }
+    (-a.dot(n)).asin()
+}
+
+/// Roll steer and roll camber of each wheel of a two-wheel section (both
+/// travels driven): central differences of poses solved with the road rolled
+/// by ± 0.5° (as in the tilt sweep), deg per deg. Empty otherwise.
+fn roll_coefficients(s: &Section, st: &Setup, design: &Pose) -> Vec<(Option<f64>, Option<f64>)> {
+    let l = &st.linkage;
+    let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
+    if names.len() != 2
+        || !names
+            .iter()
+            .all(|n| st.roles.contains(&Role::Travel(n.clone())))
+    {
+        return Vec::new();
+    }
+    let h = 0.5f64.to_radians();
+    let params = SolverParams {
+        tolerance: 1e-13,
+        ..Default::default()
+    };
+    let solve = |phi: f64| {
+        let stp = Step {
+            steer: 0.0,
+            travel: vec![f64::NAN; 2],
+            tilt: Some(phi),
+        };
+        solve_pose(
+            l,
+            &step_input(st, l, &names, &stp),
+            design,
+            &params,
+            &format!("{} roll {:.1}°", s.id.key(), phi.to_degrees()),
+        )
+        .ok()
+    };
+    let (Some(p), Some(m)) = (solve(h), solve(-h)) else {
+        return vec![(None, None); 2];
+    };
+    let n = |phi: f64| nalgebra::Vector3::new(0.0, phi.sin(), phi.cos());
+    (0..2)
+        .map(|i| {
+            let w = WheelId(i);
+            let steer = |q: &Pose| metrics::wheel_geometry(l, q, w).steer_rad;
+            let rs = (steer(&p.pose) - steer(&m.pose)) / (2.0 * h);
+            let rc = (road_camber(l, &p.pose, w, &n(h)) - road_camber(l, &m.pose, w, &n(-h)))
+                / (2.0 * h);
+            (Some(rs), Some(rc))
+        })
+        .collect()
 }
 
 /// Roll centres of a two-wheel section whose two wheel travels are driven:
@@ -1200,6 +1288,15 @@ pub fn render_text(r: &KinematicsReport) -> String {
                 f(rr.bump_steer_deg_per_m),
                 f(rr.camber_gain_deg_per_m)
             );
+            if let Some(t) = rr.bump_toe_deg_per_mm {
+                let _ = write!(o, ", bump toe {t:+.5} °/mm (toe-in positive)");
+            }
+            if let (Some(a), Some(b)) = (rr.roll_steer_deg_per_deg, rr.roll_camber_deg_per_deg) {
+                let _ = write!(
+                    o,
+                    ", roll steer {a:+.4} °/°, roll camber {b:+.4} °/° (to the road)"
+                );
+            }
             if let Some(k) = rr.steer_ratio {
                 let _ = write!(
                     o,
@@ -1273,6 +1370,10 @@ pub fn render_text(r: &KinematicsReport) -> String {
             );
             if let Some(f) = v.file_value {
                 let _ = write!(o, " (file: {f})");
+            }
+            let _ = write!(o, ", motion ratio {:.4}", v.motion_ratio);
+            if let Some(k) = v.wheel_rate_n_per_mm {
+                let _ = write!(o, ", wheel rate {k:.2} N/mm");
             }
             let _ = writeln!(o);
         }
@@ -1348,6 +1449,10 @@ pub struct SweepRow {
     pub wheels: Option<Vec<WheelRow>>,
     /// Spring and damper lengths, mm.
     pub element_lengths_mm: Vec<f64>,
+    /// Spring and damper velocity ratios along parallel travel of every
+    /// wheel of the section at this pose (NaN in tilt sweeps or when the
+    /// wheel travels are not all driven).
+    pub element_velocity_ratios: Vec<f64>,
     /// Newton iterations.
     pub iterations: usize,
     /// Closure residual.
@@ -1428,6 +1533,39 @@ pub fn limit_violations(s: &Section, l: &Linkage, pose: &Pose) -> Vec<String> {
 /// position with warm starts; the rows come back in ascending order of the
 /// swept input. A failed pose is recorded and the sweep goes on.
 pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> {
+    run_sweep_with(s, kind, &SweepRanges::default())
+}
+
+/// Sweep ranges from the command line (`--travel`, `--steer`, `--roll`);
+/// None: the defaults of each sweep kind.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SweepRanges {
+    /// Wheel travel START:STOP:STEP, m.
+    pub travel_m: Option<[f64; 3]>,
+    /// Steering input as typed: an angle range for a handlebar (deg), a
+    /// length range for a rack (m; `-30:30:0.5mm`), parsed per section by
+    /// [`crate::units`].
+    pub steer: Option<String>,
+    /// Body roll START:STOP:STEP, deg.
+    pub roll_deg: Option<[f64; 3]>,
+}
+
+/// Most poses one sweep may ask for.
+pub const MAX_SWEEP_POSES: usize = 200_000;
+
+fn range_values(r: [f64; 3]) -> Vec<f64> {
+    let n = ((r[1] - r[0]) / r[2] + 1e-9).floor() as usize;
+    (0..=n).map(|i| r[0] + r[2] * i as f64).collect()
+}
+
+/// [`run_sweep`] over given ranges. The steering range is in the unit of the
+/// steering joint; the solve runs outwards from the value nearest the design
+/// position, starting from the design position.
+pub fn run_sweep_with(
+    s: &Section,
+    kind: SweepKind,
+    ranges: &SweepRanges,
+) -> Result<Vec<SweepRow>, String> {
     let st = setup(s)?;
     let l = &st.linkage;
     let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
@@ -1444,19 +1582,57 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             .map(|i| max * (i as f64 - n as f64) / n as f64)
             .collect()
     };
+    let steer_range = match &ranges.steer {
+        None => None,
+        Some(t) if rack => Some(
+            crate::units::parse_length_range(t)
+                .map_err(|e| format!("[{}] --steer (rack travel): {e}", s.id.key()))?,
+        ),
+        Some(t) => Some(
+            crate::units::parse_angle_range(t)
+                .map(|r| r.map(f64::to_radians))
+                .map_err(|e| format!("[{}] --steer (handlebar angle): {e}", s.id.key()))?,
+        ),
+    };
+    let count = |r: [f64; 3]| ((r[1] - r[0]) / r[2]).floor() + 1.0;
+    for r in [ranges.travel_m, steer_range, ranges.roll_deg]
+        .into_iter()
+        .flatten()
+    {
+        if count(r) > MAX_SWEEP_POSES as f64 {
+            return Err(format!(
+                "[{}]: a sweep range of {} poses; at most {MAX_SWEEP_POSES}",
+                s.id.key(),
+                count(r)
+            ));
+        }
+    }
+    let travels = |n: usize| {
+        ranges
+            .travel_m
+            .map_or_else(|| line(n, stroke), range_values)
+    };
+    let steers = |n: usize| steer_range.map_or_else(|| line(n, lock), range_values);
+    let rolls = || {
+        ranges.roll_deg.map_or_else(
+            || line(20, 40f64.to_radians()),
+            |r| range_values(r).into_iter().map(f64::to_radians).collect(),
+        )
+    };
     let mut steps: Vec<Step> = Vec::new();
+    let (mut grid_shape, mut grid_mid) = ((0, 0), 0);
     match kind {
-        SweepKind::Travel => steps.extend(line(15, stroke).into_iter().map(|x| Step {
+        SweepKind::Travel => steps.extend(travels(15).into_iter().map(|x| Step {
             steer: 0.0,
             travel: vec![x; nw],
             tilt: None,
         })),
-        SweepKind::Opposite if two => steps.extend(line(15, stroke).into_iter().map(|x| Step {
+        SweepKind::Opposite if two => steps.extend(travels(15).into_iter().map(|x| Step {
             steer: 0.0,
             travel: vec![x, -x],
             tilt: None,
         })),
-        SweepKind::Single => steps.extend(line(15, stroke).into_iter().map(|x| {
+        SweepKind::Single => steps.extend(travels(15).into_iter().map(|x| {
             let mut t = vec![0.0; nw];
             if let Some(f) = t.first_mut() {
                 *f = x;
@@ -1467,21 +1643,30 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                 tilt: None,
             }
         })),
-        SweepKind::Steer if lock > 0.0 => steps.extend(line(20, lock).into_iter().map(|d| Step {
+        SweepKind::Steer if lock > 0.0 => steps.extend(steers(20).into_iter().map(|d| Step {
             steer: d,
             travel: vec![0.0; nw],
             tilt: None,
         })),
-        SweepKind::Tilt if two => {
-            steps.extend(line(20, 40f64.to_radians()).into_iter().map(|p| Step {
-                steer: 0.0,
-                travel: vec![f64::NAN; nw],
-                tilt: Some(p),
-            }))
-        }
+        SweepKind::Tilt if two => steps.extend(rolls().into_iter().map(|p| Step {
+            steer: 0.0,
+            travel: vec![f64::NAN; nw],
+            tilt: Some(p),
+        })),
         SweepKind::Grid if lock > 0.0 => {
-            for t in line(30, stroke) {
-                for d in line(20, lock) {
+            let (ts, ds) = (travels(30), steers(20));
+            if ts.len() * ds.len() > MAX_SWEEP_POSES {
+                return Err(format!(
+                    "[{}]: a grid of {} × {} poses; at most {MAX_SWEEP_POSES}",
+                    s.id.key(),
+                    ts.len(),
+                    ds.len()
+                ));
+            }
+            grid_shape = (ts.len(), ds.len());
+            grid_mid = nearest_zero(&ds);
+            for t in ts {
+                for &d in &ds {
                     steps.push(Step {
                         steer: d,
                         travel: vec![t; nw],
@@ -1498,13 +1683,32 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         }
     }
     // Solve outwards from the design position: indices of the centre, then each half.
+    // Each run starts at the design position (its input first, its result
+    // dropped), so that the first requested pose can be reached in
+    // subdivided steps when it lies far from the design position.
+    let design_step = Step {
+        steer: 0.0,
+        travel: vec![
+            if kind == SweepKind::Tilt {
+                f64::NAN
+            } else {
+                0.0
+            };
+            nw
+        ],
+        tilt: (kind == SweepKind::Tilt).then_some(0.0),
+    };
     let solve_order = |idx: Vec<usize>| -> Vec<(usize, Result<SolvedPose, String>)> {
-        let inputs: Vec<PoseInput> = idx
-            .iter()
-            .map(|i| step_input(&st, l, &names, &steps[*i]))
+        let inputs: Vec<PoseInput> = std::iter::once(&design_step)
+            .chain(idx.iter().map(|i| &steps[*i]))
+            .map(|x| step_input(&st, l, &names, x))
             .collect();
         let res = trike_kinematics::solve::sweep(l, &inputs, &SolverParams::default(), &|k| {
-            let st = &steps[idx[k]];
+            let st = if k == 0 {
+                &design_step
+            } else {
+                &steps[idx[k - 1]]
+            };
             let tilt = st
                 .tilt
                 .map_or(String::new(), |p| format!(" tilt {:.1}°", p.to_degrees()));
@@ -1519,23 +1723,38 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             )
         });
         idx.into_iter()
-            .zip(res.into_iter().map(|r| r.map_err(|e| e.to_string())))
+            .zip(
+                res.into_iter()
+                    .skip(1)
+                    .map(|r| r.map_err(|e| e.to_string())),
+            )
             .collect()
     };
     let mut solved: Vec<Option<Result<SolvedPose, String>>> = vec![None; steps.len()];
+    let mut solve_mid = 0;
     if kind == SweepKind::Grid {
         // Rows of steer sweeps; each row starts from the centre column outwards.
-        let (nt, ns) = (61, 41);
+        let (nt, ns) = grid_shape;
         for r in 0..nt {
             let base = r * ns;
-            let up: Vec<usize> = (20..ns).map(|c| base + c).collect();
-            let down: Vec<usize> = (0..=20).rev().map(|c| base + c).collect();
+            let up: Vec<usize> = (grid_mid..ns).map(|c| base + c).collect();
+            let down: Vec<usize> = (0..=grid_mid).rev().map(|c| base + c).collect();
             for (i, res) in solve_order(up).into_iter().chain(solve_order(down)) {
                 solved[i] = Some(res);
             }
         }
     } else {
-        let mid = steps.len() / 2;
+        let swept: Vec<f64> = steps
+            .iter()
+            .map(|x| match kind {
+                SweepKind::Steer => x.steer,
+                SweepKind::Tilt => x.tilt.unwrap_or(0.0),
+                SweepKind::Single => x.travel.first().copied().unwrap_or(0.0),
+                _ => x.travel.first().copied().unwrap_or(0.0),
+            })
+            .collect();
+        let mid = nearest_zero(&swept);
+        solve_mid = mid;
         let up: Vec<usize> = (mid..steps.len()).collect();
         let down: Vec<usize> = (0..=mid).rev().collect();
         for (i, res) in solve_order(up).into_iter().chain(solve_order(down)) {
@@ -1549,6 +1768,16 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         .chain(s.dampers.iter().map(|x| x.name.clone()))
         .map(|n| (format!("{n}.from"), format!("{n}.to")))
         .collect();
+    // Velocity ratios along parallel travel of every wheel.
+    let two_or_all_travel = !names.is_empty()
+        && names
+            .iter()
+            .all(|n| st.roles.contains(&Role::Travel(n.clone())));
+    let travel_w: Vec<f64> = st
+        .roles
+        .iter()
+        .map(|r| f64::from(u8::from(matches!(r, Role::Travel(_)))))
+        .collect();
     let mut rows: Vec<SweepRow> = steps
         .iter()
         .zip(solved)
@@ -1559,6 +1788,7 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                 tilt_deg: stp.tilt.map_or(0.0, f64::to_degrees),
                 wheels: None,
                 element_lengths_mm: Vec::new(),
+                element_velocity_ratios: Vec::new(),
                 iterations: 0,
                 residual: f64::NAN,
                 error: None,
@@ -1582,6 +1812,25 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                         .filter_map(|(a, b)| {
                             let (a, b) = (marker(l, a)?, marker(l, b)?);
                             Some(metrics::point_distance(&sol.pose, (a.0, &a.1), (b.0, &b.1)) * 1e3)
+                        })
+                        .collect();
+                    let inp = step_input(&st, l, &names, stp);
+                    let dq = if stp.tilt.is_none() && two_or_all_travel {
+                        tangent(l, &inp, &sol.pose, &travel_w)
+                    } else {
+                        None
+                    };
+                    row.element_velocity_ratios = elements
+                        .iter()
+                        .map(|(a, b)| {
+                            let (Some(a), Some(b), Some(dq)) = (marker(l, a), marker(l, b), &dq)
+                            else {
+                                return f64::NAN;
+                            };
+                            let dl = derivative_along(&sol.pose, dq, &|q| {
+                                metrics::point_distance(q, (a.0, &a.1), (b.0, &b.1))
+                            });
+                            -1.0 / dl
                         })
                         .collect();
                     row.iterations = sol.iterations;
@@ -1610,7 +1859,7 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
     // A failed pose outwards of a solved one already beyond the stroke lies
     // beyond the stroke too: the mechanism is asked for more than it has.
     if kind != SweepKind::Grid && !rows.is_empty() {
-        let mid = rows.len() / 2;
+        let mid = solve_mid;
         let halves: [Vec<usize>; 2] = [(mid..rows.len()).collect(), (0..=mid).rev().collect()];
         for half in halves {
             let mut past: Option<String> = None;
@@ -1628,6 +1877,17 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         }
     }
     Ok(rows)
+}
+
+/// Index of the value nearest zero (the design position), the first of equals.
+fn nearest_zero(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if x.abs() < v[best].abs() {
+            best = i;
+        }
+    }
+    best
 }
 
 /// CSV of a sweep: one line per pose; columns documented in docs/schema.md
@@ -1652,6 +1912,8 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             "kpi_deg",
             "ground_trail_mm",
             "scrub_mm",
+            "mechanical_trail_mm",
+            "kingpin_offset_mm",
             "center_x_mm",
             "center_y_mm",
             "center_z_mm",
@@ -1670,13 +1932,21 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
     {
         let _ = write!(o, ",{e}_length_mm");
     }
+    for e in s
+        .springs
+        .iter()
+        .map(|x| &x.name)
+        .chain(s.dampers.iter().map(|x| &x.name))
+    {
+        let _ = write!(o, ",{e}_velocity_ratio");
+    }
     o.push_str(",iterations,residual,error,limits,beyond_stroke\n");
     for r in rows {
-        let _ = write!(o, "{:.6}", r.steer_input);
+        let _ = write!(o, "{}", r.steer_input);
         for t in &r.travel_mm {
-            let _ = write!(o, ",{t:.6}");
+            let _ = write!(o, ",{t}");
         }
-        let _ = write!(o, ",{:.6}", r.tilt_deg);
+        let _ = write!(o, ",{}", r.tilt_deg);
         match &r.wheels {
             Some(ws) => {
                 for w in ws {
@@ -1688,6 +1958,8 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                         w.kpi_deg,
                         w.ground_trail_mm,
                         w.scrub_radius_mm,
+                        w.mechanical_trail_mm,
+                        w.kingpin_offset_mm,
                         w.center_mm[0],
                         w.center_mm[1],
                         w.center_mm[2],
@@ -1695,21 +1967,28 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                         w.contact_mm[1],
                         w.contact_mm[2],
                     ] {
-                        let _ = write!(o, ",{v:.6}");
+                        let _ = write!(o, ",{v}");
                     }
                 }
             }
             None => {
-                for _ in 0..13 * wheels.len() {
+                for _ in 0..15 * wheels.len() {
                     o.push(',');
                 }
             }
         }
         for v in &r.element_lengths_mm {
-            let _ = write!(o, ",{v:.6}");
+            let _ = write!(o, ",{v}");
+        }
+        for v in &r.element_velocity_ratios {
+            if v.is_finite() {
+                let _ = write!(o, ",{v}");
+            } else {
+                o.push(',');
+            }
         }
         if r.wheels.is_none() {
-            for _ in 0..(s.springs.len() + s.dampers.len()) {
+            for _ in 0..2 * (s.springs.len() + s.dampers.len()) {
                 o.push(',');
             }
         }
@@ -1912,6 +2191,17 @@ pub fn sensitivity(s: &Section) -> Result<SensitivityReport, String> {
             w[k] = 1.0;
             tangent(l, inp, p, &w).map_or(f64::NAN, |dq| {
                 derivative_along(p, &dq, &|q| metrics::wheel_geometry(l, q, w0).steer_rad)
+            })
+        }));
+    }
+    if let Some(k) = roles.iter().position(|r| *r == Role::Travel(wname.clone())) {
+        names.push(format!("{wname}.camber_gain_deg_per_m"));
+        fns.push(Box::new(move |l: &Linkage, inp: &PoseInput, p: &Pose| {
+            let mut w = vec![0.0; inp.drivers.len()];
+            w[k] = 1.0;
+            tangent(l, inp, p, &w).map_or(f64::NAN, |dq| {
+                derivative_along(p, &dq, &|q| metrics::wheel_geometry(l, q, w0).camber_rad)
+                    .to_degrees()
             })
         }));
     }

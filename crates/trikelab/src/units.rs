@@ -117,6 +117,80 @@ pub fn parse_angle_deg(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A length or angle range `START:STOP:STEP`, each part with an optional
+/// unit; a unit written only after the last part applies to all
+/// (`-40:40:1mm`). `unit_of` maps a unit suffix to its factor to the
+/// default unit (None: not a unit of the quantity).
+fn parse_range(
+    text: &str,
+    what: &str,
+    example: &str,
+    unit_of: &dyn Fn(&str) -> Option<f64>,
+) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "`{text}`: expected START:STOP:STEP, e.g. {example}"
+        ));
+    }
+    let split_parts: Vec<(&str, &str)> = parts.iter().map(|p| split(p)).collect();
+    let last_unit = split_parts[2].1;
+    let mut vals = [0.0; 3];
+    for (i, (num, unit)) in split_parts.iter().enumerate() {
+        let u = if unit.is_empty() { last_unit } else { unit };
+        if !unit.is_empty() && *unit != last_unit && !last_unit.is_empty() {
+            return Err(format!(
+                "`{text}`: the parts of a {what} range are in different units"
+            ));
+        }
+        let f =
+            unit_of(u).ok_or_else(|| format!("`{}` is not {what}; e.g. {example}", parts[i]))?;
+        vals[i] = number(parts[i], num, what)? * f;
+    }
+    if vals[1] < vals[0] || vals[2] <= 0.0 {
+        return Err(format!(
+            "`{text}`: need STOP ≥ START and STEP > 0, e.g. {example}"
+        ));
+    }
+    Ok(vals)
+}
+
+/// A length range `START:STOP:STEP`, m (bare numbers m; `-40:40:1mm`).
+///
+/// # Errors
+/// A part that is not a length, parts in different units, `STOP < START`
+/// or `STEP ≤ 0`.
+pub fn parse_length_range(text: &str) -> Result<[f64; 3], String> {
+    parse_range(
+        text,
+        LENGTH,
+        "-40:40:1mm or -0.04:0.04:0.001",
+        &|u| match u {
+            "" | "m" => Some(1.0),
+            "mm" => Some(1e-3),
+            _ => None,
+        },
+    )
+}
+
+/// An angle range `START:STOP:STEP`, deg (bare numbers deg; `-0.5:0.5:0.01rad`).
+///
+/// # Errors
+/// A part that is not an angle, parts in different units, `STOP < START`
+/// or `STEP ≤ 0`.
+pub fn parse_angle_range(text: &str) -> Result<[f64; 3], String> {
+    parse_range(
+        text,
+        ANGLE,
+        "-30:30:0.5 (deg) or -0.5:0.5:0.01rad",
+        &|u| match u {
+            "" | "deg" | "°" => Some(1.0),
+            "rad" => Some(180.0 / std::f64::consts::PI),
+            _ => None,
+        },
+    )
+}
+
 /// A speed range `START:STOP:STEP` or a single speed, each part with an
 /// optional unit; a unit written only after the last part applies to all
 /// (`10:40:5km/h`). Returns the three values in `unit`.
@@ -165,6 +239,27 @@ pub fn parse_speed_range(text: &str, unit: SpeedUnit) -> Result<[f64; 3], String
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 17: sweep ranges of lengths and angles, a unit after the last
+    /// part applying to all.
+    #[test]
+    fn issue_17_length_and_angle_ranges() {
+        let r = parse_length_range("-40:40:1mm").unwrap();
+        assert!((r[0] + 0.04).abs() < 1e-15 && (r[1] - 0.04).abs() < 1e-15);
+        assert!((r[2] - 0.001).abs() < 1e-15);
+        assert_eq!(
+            parse_length_range("-0.04:0.04:0.001"),
+            Ok([-0.04, 0.04, 0.001])
+        );
+        assert_eq!(parse_angle_range("-30:30:0.5"), Ok([-30.0, 30.0, 0.5]));
+        let rad = parse_angle_range("-1:1:0.5rad").unwrap();
+        assert!((rad[1] - 1f64.to_degrees()).abs() < 1e-12);
+        assert!(parse_length_range("-40mm:40:1m").is_err());
+        assert!(parse_length_range("40:-40:1mm").is_err());
+        assert!(parse_length_range("-40:40:0").is_err());
+        assert!(parse_angle_range("-30:30").is_err());
+        assert!(parse_angle_range("-30:30:1km/h").is_err());
+    }
 
     /// Issue 18: every speed, length and angle option takes a unit, a bare
     /// number is m/s, m or deg, and negative values parse.
