@@ -179,6 +179,37 @@ pub fn wheel_geometry(l: &Linkage, pose: &Pose, w: WheelId) -> WheelGeometry {
     }
 }
 
+/// A wheel on a road plane of unit normal `normal` (pointing up, in the
+/// ground body's frame): its contact point — the lowest point of the torus
+/// towards that road — and its inclination to the road, rad, top outboard
+/// positive (`−asin(a_out · n)`, `a_out` the outboard spin axis). With
+/// `normal` = z it is [`wheel_geometry`]'s contact and camber; in a tilt
+/// sweep (the road seen from the rolled body) it is the wheel's lean against
+/// the road.
+pub fn wheel_on_road(
+    l: &Linkage,
+    pose: &Pose,
+    w: WheelId,
+    normal: &Vector3<f64>,
+) -> (Point3<f64>, f64) {
+    let wh = &l.wheels[w.0];
+    let p = pose.body(wh.body);
+    let c = p.point(&wh.center);
+    let n = normal.normalize();
+    let mut a = p.dir(&wh.spin_axis);
+    let s = side(l, w);
+    let out = if s == 0.0 { 1.0 } else { s };
+    if a.y * out < 0.0 {
+        a = -a;
+    }
+    let down = {
+        let d = -n + a * a.dot(&n);
+        if d.norm() > 1e-12 { d.normalize() } else { -n }
+    };
+    let contact = c + down * (wh.radius_m - wh.crown_radius_m) - n * wh.crown_radius_m;
+    (contact, (-a.dot(&n)).asin())
+}
+
 /// Ackermann figures for a left–right pair of steered wheels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ackermann {

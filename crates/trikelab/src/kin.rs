@@ -1041,13 +1041,7 @@ fn analyse_section(
 /// Camber of a wheel relative to a road of unit normal `n` (body frame), rad,
 /// top outboard positive (the wheel's inclination to the road).
 fn road_camber(l: &Linkage, pose: &Pose, w: WheelId, n: &nalgebra::Vector3<f64>) -> f64 {
-    let wh = &l.wheels[w.0];
-    let mut a = pose.body(wh.body).dir(&wh.spin_axis);
-    let out = if metrics::side(l, w) < 0.0 { -1.0 } else { 1.0 };
-    if a.y * out < 0.0 {
-        a = -a;
-    }
-    (-a.dot(n)).asin()
+    metrics::wheel_on_road(l, pose, w, n).1
 }
 
 /// Roll steer and roll camber of each wheel of a two-wheel section (both
@@ -1447,6 +1441,10 @@ pub struct SweepRow {
     pub tilt_deg: f64,
     /// Wheel geometry (None when the pose failed).
     pub wheels: Option<Vec<WheelRow>>,
+    /// Per wheel: inclination to the road (deg, top outboard positive) and
+    /// the contact point on that road (y, z mm, body frame) — in tilt sweeps
+    /// the rolled road, otherwise the design road (the camber and contact).
+    pub road: Vec<[f64; 3]>,
     /// Spring and damper lengths, mm.
     pub element_lengths_mm: Vec<f64>,
     /// Spring and damper velocity ratios along parallel travel of every
@@ -1787,6 +1785,7 @@ pub fn run_sweep_with(
                 travel_mm: stp.travel.iter().map(|t| t * 1e3).collect(),
                 tilt_deg: stp.tilt.map_or(0.0, f64::to_degrees),
                 wheels: None,
+                road: Vec::new(),
                 element_lengths_mm: Vec::new(),
                 element_velocity_ratios: Vec::new(),
                 iterations: 0,
@@ -1812,6 +1811,14 @@ pub fn run_sweep_with(
                         .filter_map(|(a, b)| {
                             let (a, b) = (marker(l, a)?, marker(l, b)?);
                             Some(metrics::point_distance(&sol.pose, (a.0, &a.1), (b.0, &b.1)) * 1e3)
+                        })
+                        .collect();
+                    let phi = stp.tilt.unwrap_or(0.0);
+                    let n = nalgebra::Vector3::new(0.0, phi.sin(), phi.cos());
+                    row.road = (0..nw)
+                        .map(|i| {
+                            let (c, inc) = metrics::wheel_on_road(l, &sol.pose, WheelId(i), &n);
+                            [inc.to_degrees(), c.y * 1e3, c.z * 1e3]
                         })
                         .collect();
                     let inp = step_input(&st, l, &names, stp);
@@ -1920,6 +1927,9 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             "contact_x_mm",
             "contact_y_mm",
             "contact_z_mm",
+            "road_inclination_deg",
+            "road_contact_y_mm",
+            "road_contact_z_mm",
         ] {
             let _ = write!(o, ",{w}_{c}");
         }
@@ -1949,7 +1959,8 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
         let _ = write!(o, ",{}", r.tilt_deg);
         match &r.wheels {
             Some(ws) => {
-                for w in ws {
+                for (k, w) in ws.iter().enumerate() {
+                    let road = r.road.get(k).copied().unwrap_or([f64::NAN; 3]);
                     for v in [
                         w.steer_deg,
                         w.toe_deg,
@@ -1966,13 +1977,16 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                         w.contact_mm[0],
                         w.contact_mm[1],
                         w.contact_mm[2],
+                        road[0],
+                        road[1],
+                        road[2],
                     ] {
                         let _ = write!(o, ",{v}");
                     }
                 }
             }
             None => {
-                for _ in 0..15 * wheels.len() {
+                for _ in 0..18 * wheels.len() {
                     o.push(',');
                 }
             }
