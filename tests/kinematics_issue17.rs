@@ -65,12 +65,9 @@ fn rack_vehicle() -> String {
         "[front.links.handlebar]\nrole = \"steering_handle\"\n\n",
         "",
     );
-    let cut = |t: &str, from: &str, to: &str| {
-        let i = t.find(from).unwrap();
-        let j = i + t[i..].find(to).unwrap();
-        format!("{}{}", &t[..i], &t[j..])
-    };
-    t = cut(&t, "[front.links.drop_link]", "[front.links.steer_bar]");
+    let i = t.find("[front.links.drop_link]").unwrap();
+    let j = i + t[i..].find("[front.links.steer_bar]").unwrap();
+    t = format!("{}{}", &t[..i], &t[j..]);
     for j in ["steer_pivot", "drop_pivot", "bar_pivot"] {
         let head = format!("[[front.joints]]\nname = \"{j}\"");
         let i = t.find(&head).unwrap();

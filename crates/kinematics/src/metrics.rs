@@ -379,7 +379,7 @@ pub fn front_view_arm_line(
     let n = axis.cross(&arm);
     let scale = axis.norm() * arm.norm();
     let nyz = Vector2::new(n.y, n.z);
-    if scale == 0.0 || !(nyz.norm() > 1e-9 * scale) {
+    if scale == 0.0 || nyz.norm().is_nan() || nyz.norm() <= 1e-9 * scale {
         return None;
     }
     // Points (plane_x, y, z) of the arm plane: n_yz · (y, z) = c.
