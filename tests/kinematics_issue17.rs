@@ -475,3 +475,58 @@ fn sweep_ranges_on_the_command_line() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// Side view: the reference rear swing arm pivots about y at x −900, z 330
+/// mm, its contact at x −1490: side-view centre at the pivot, swing arm
+/// 590 mm, anti angle atan(330/590), anti-lift 100 tanθ L/h with the
+/// wheelbase and centre-of-mass height summed here from the file. The front
+/// arms have x-parallel axes: side-view centre at infinity, no anti-dive.
+#[test]
+fn side_view_geometry_of_the_reference_trike() {
+    let v = spec::load(&root().join("configs/vehicles/reference_2f1r.toml")).unwrap();
+    let r = trikelab::kin::analyse(&v).unwrap();
+    let rear = r.sections.iter().find(|s| s.section == "rear").unwrap();
+    let sv = &rear.side_view[0];
+    let ic = sv.ic_mm.unwrap();
+    assert!(
+        (ic[0] + 900.0).abs() < 1e-9 && (ic[1] - 330.0).abs() < 1e-9,
+        "{ic:?}"
+    );
+    let c = v.rear.wheels[0].design_contact_m();
+    assert!((sv.swing_arm_length_mm.unwrap() - (c.x * 1e3 + 900.0).abs()).abs() < 1e-9);
+    let theta = (330.0f64).atan2(-900.0 - c.x * 1e3);
+    assert!(
+        (sv.anti_angle_deg - theta.to_degrees()).abs() < 1e-9,
+        "{sv:?}"
+    );
+    let mut m = 0.0;
+    let mut mz = 0.0;
+    for p in &v.parts {
+        m += p.mass_kg;
+        mz += p.mass_kg * p.com_m.z;
+    }
+    for w in v.front.wheels.iter().chain(&v.rear.wheels) {
+        m += w.mass_kg;
+        mz += w.mass_kg * w.center_m.z;
+    }
+    let front_x: f64 = v
+        .front
+        .wheels
+        .iter()
+        .map(|w| w.design_contact_m().x)
+        .sum::<f64>()
+        / 2.0;
+    let (wb, h) = (front_x - c.x, mz / m);
+    let want = 100.0 * theta.tan() * wb / h;
+    assert!(
+        (sv.anti_percent.unwrap() - want).abs() < 1e-9 * want,
+        "{sv:?} vs {want}"
+    );
+    let front = r.sections.iter().find(|s| s.section == "front").unwrap();
+    for sv in &front.side_view {
+        assert!(
+            sv.ic_mm.is_none() && sv.anti_angle_deg.abs() < 1e-9,
+            "{sv:?}"
+        );
+    }
+}

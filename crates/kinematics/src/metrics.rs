@@ -449,6 +449,82 @@ pub fn carrier_instant_centre(
     Some((ic, [lines[0], lines[1]]))
 }
 
+/// Side-view (x–z) instant centre of a wheel carrier in the longitudinal
+/// plane through its wheel centre (`y = y_wheel centre`), as (x, z):
+/// for a carrier held by two arms (a revolute pivot each, a ball joint on
+/// the carrier) the intersection of the traces of the two arm planes in
+/// that plane, the side-view counterpart of [`carrier_instant_centre`]; for
+/// a carrier that is itself a swing arm (a revolute joint to the ground body
+/// whose axis is closer to y than to x and z) the point where its pivot
+/// axis pierces that plane. `None` otherwise (a fork, a strut).
+pub fn side_view_instant_centre(
+    l: &Linkage,
+    pose: &Pose,
+    carrier: BodyId,
+) -> Option<FrontViewPoint> {
+    let wheel = l.wheels.iter().find(|w| w.body == carrier)?;
+    let wc = pose.body(carrier).point(&wheel.center);
+    let xz = |p: &Point3<f64>| Vector2::new(p.x, p.z);
+    // A swing arm pivoted on the body.
+    if let Some(r) = l.joints.iter().find(|j| {
+        j.kind == JointKind::Revolute
+            && j.bodies.contains(&carrier)
+            && j.bodies.contains(&BodyId(0))
+    }) {
+        let u = r.axis;
+        if u.y.abs() > 0.5_f64.sqrt() {
+            let t = (wc.y - r.at.y) / u.y;
+            return Some(FrontViewPoint::Finite(xz(&(r.at + u * t))));
+        }
+        return None;
+    }
+    let mut lines = Vec::new();
+    for j in l
+        .joints
+        .iter()
+        .filter(|j| j.kind == JointKind::Spherical && j.bodies.contains(&carrier))
+    {
+        let arm = if j.bodies[0] == carrier {
+            j.bodies[1]
+        } else {
+            j.bodies[0]
+        };
+        let Some(pivot) = l
+            .joints
+            .iter()
+            .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))
+        else {
+            continue;
+        };
+        let pb = if pivot.bodies[0] == arm {
+            pivot.bodies[1]
+        } else {
+            pivot.bodies[0]
+        };
+        let at = pose.body(pb).point(&pivot.at);
+        let axis = pose.body(pb).dir(&pivot.axis);
+        let ball = pose.body(carrier).point(&j.at);
+        // The arm plane n · X = n · p, traced in y = y_wc: n_x x + n_z z = c.
+        let n = axis.cross(&(ball - at));
+        let nxz = Vector2::new(n.x, n.z);
+        if nxz.norm() <= 1e-9 * n.norm() || n.norm() == 0.0 {
+            continue;
+        }
+        let c = n.dot(&at.coords) - n.y * wc.y;
+        let b = xz(&ball);
+        let q = b + nxz * ((c - nxz.dot(&b)) / nxz.norm_squared());
+        let d = Vector2::new(-nxz.y, nxz.x);
+        lines.push((pb, (q, q + d)));
+    }
+    if lines.len() > 2 {
+        lines.retain(|(pb, _)| pb.0 == 0);
+    }
+    match lines.as_slice() {
+        [(_, a), (_, b)] => Some(intersect(a.0, a.1, b.0, b.1)),
+        _ => None,
+    }
+}
+
 /// How far a tie rod's front-view line is from passing through the
 /// carrier's instant centre: the distance (m) for a finite centre, or the
 /// angle (rad) between the tie rod and the arms when the centre is at infinity.

@@ -499,3 +499,66 @@ fn a_step_too_long_for_newton_is_subdivided() {
     let half = interpolate_input(&inputs[0], &far, 0.5).unwrap();
     assert_eq!(half, travel_input(&l, [0.03, 0.03]));
 }
+
+/// The left corner's side-view instant centre by hand: the arm planes'
+/// common line pierced by the plane y = y_wheel.
+fn side_ic_by_planes(c: &Corner) -> Vector2<f64> {
+    let n1 = c.lu.cross(&(c.lb - c.lp));
+    let n2 = c.uu.cross(&(c.ub - c.up));
+    let d = n1.cross(&n2);
+    let a = nalgebra::Matrix3::from_rows(&[n1.transpose(), n2.transpose(), d.transpose()]);
+    let b = Vector3::new(
+        n1.dot(&c.lp.coords),
+        n2.dot(&c.up.coords),
+        d.dot(&c.lp.coords),
+    );
+    let x0 = a.lu().solve(&b).unwrap();
+    let t = (c.wc.y - x0.y) / d.y;
+    let q = x0 + d * t;
+    Vector2::new(q.x, q.z)
+}
+
+#[test]
+fn side_view_instant_centre_of_inclined_arms_and_of_a_swing_arm() {
+    let c = inclined();
+    let l = Linkage::new(&vehicle(&c, [0.0; 4])).unwrap();
+    let (_, pose) = solved(&l, [0.0, 0.0]);
+    let sv = finite(side_view_instant_centre(&l, &pose, l.wheels[0].body).unwrap());
+    let hand = side_ic_by_planes(&c);
+    assert!(
+        (sv - hand).norm() < 1e-9 * hand.norm().max(1.0),
+        "{sv:?} vs {hand:?}"
+    );
+    // Arms with x-parallel axes: parallel in side view, centre at infinity.
+    let lp = Linkage::new(&vehicle(&planar(), [0.0; 4])).unwrap();
+    let (_, pp) = solved(&lp, [0.0, 0.0]);
+    assert!(matches!(
+        side_view_instant_centre(&lp, &pp, lp.wheels[0].body),
+        Some(FrontViewPoint::AtInfinity(_))
+    ));
+    // A trailing swing arm pivoted about y at (−0.5, 0.35): that point.
+    let spec = LinkageSpec {
+        ground: "body".into(),
+        bodies: vec!["arm".into()],
+        joints: vec![JointSpec {
+            name: "pivot".into(),
+            kind: JointKind::Revolute,
+            bodies: ["body".into(), "arm".into()],
+            at: p(-0.5, 0.1, 0.35),
+            axis: Some(Unit::new_normalize(Vector3::y())),
+            axis2: None,
+        }],
+        wheels: vec![WheelSpec {
+            name: "rear".into(),
+            body: "arm".into(),
+            center: p(0.0, 0.0, 0.3),
+            spin_axis: Unit::new_normalize(Vector3::y()),
+            radius_m: 0.3,
+            crown_radius_m: 0.0,
+        }],
+        ..Default::default()
+    };
+    let l = Linkage::new(&spec).unwrap();
+    let sv = finite(side_view_instant_centre(&l, &Pose::design(&l), l.wheels[0].body).unwrap());
+    assert!((sv - Vector2::new(-0.5, 0.35)).norm() < 1e-15, "{sv:?}");
+}

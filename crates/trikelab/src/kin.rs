@@ -588,6 +588,32 @@ pub struct InstantCentreRow {
     pub misalignment_unit: &'static str,
 }
 
+/// Side-view geometry of one wheel (docs/conventions.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct SideViewRow {
+    /// Wheel.
+    pub wheel: String,
+    /// Side-view instant centre (x, z) mm, in the plane through the wheel
+    /// centre; None when at infinity (arms parallel in side view).
+    pub ic_mm: Option<[f64; 2]>,
+    /// Side-view swing-arm length: longitudinal distance from the contact
+    /// to the instant centre, mm (None at infinity).
+    pub swing_arm_length_mm: Option<f64>,
+    /// Front-view swing-arm length: lateral distance from the contact to the
+    /// front-view instant centre, mm (None without one or at infinity).
+    pub front_view_swing_arm_length_mm: Option<f64>,
+    /// Anti angle: the slope of the line from the contact to the side-view
+    /// instant centre, deg, positive when it rises towards the vehicle's
+    /// middle (behind a front wheel, ahead of a rear one); with the centre
+    /// at infinity the arms' side-view slope, same sign.
+    pub anti_angle_deg: f64,
+    /// Anti-dive (front) or anti-lift (rear) under braking with outboard
+    /// brakes, all the braking on this axle: 100 tan(anti angle) L / h, %
+    /// (L wheelbase, h centre-of-mass height of the parts and wheels); None
+    /// without a wheelbase (a corner rig).
+    pub anti_percent: Option<f64>,
+}
+
 /// Velocity ratio of a spring or damper.
 #[derive(Debug, Clone, Serialize)]
 pub struct RatioRow {
@@ -692,6 +718,8 @@ pub struct SectionKinematics {
     pub rates: Vec<RateRow>,
     /// Instant centres.
     pub instant_centres: Vec<InstantCentreRow>,
+    /// Side-view instant centres, swing-arm lengths, anti geometry.
+    pub side_view: Vec<SideViewRow>,
     /// Geometric roll centre height, mm (two-wheel sections with a finite
     /// geometric roll centre): kept under its former name.
     pub roll_centre_height_mm: Option<f64>,
@@ -738,12 +766,39 @@ pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
             nalgebra::Vector2::new(c.x, c.y)
         })
         .unwrap_or_else(nalgebra::Vector2::zeros);
+    let front_x: Vec<f64> = v
+        .front
+        .wheels
+        .iter()
+        .map(|w| w.design_contact_m().x)
+        .collect();
+    let mass: f64 = v.parts.iter().map(|p| p.mass_kg).sum::<f64>()
+        + v.sections()
+            .into_iter()
+            .flat_map(|s| s.wheels.iter())
+            .map(|w| w.mass_kg)
+            .sum::<f64>();
+    let moment: f64 = v.parts.iter().map(|p| p.mass_kg * p.com_m.z).sum::<f64>()
+        + v.sections()
+            .into_iter()
+            .flat_map(|s| s.wheels.iter())
+            .map(|w| w.mass_kg * w.center_m.z)
+            .sum::<f64>();
+    let wheelbase = (!front_x.is_empty() && !v.rear.wheels.is_empty())
+        .then(|| front_x.iter().sum::<f64>() / front_x.len() as f64 - rear_contact.x);
+    let ctx = VehicleContext {
+        rear_contact,
+        wheelbase_and_cg_height_m: match wheelbase {
+            Some(wb) if wb > 0.0 && mass > 0.0 && moment > 0.0 => Some((wb, moment / mass)),
+            _ => None,
+        },
+    };
     let mut sections = Vec::new();
     for s in v.sections() {
         if s.links.is_empty() {
             continue;
         }
-        sections.push(analyse_section(s, rear_contact)?);
+        sections.push(analyse_section(s, &ctx)?);
     }
     Ok(KinematicsReport {
         vehicle: v.name.clone(),
@@ -751,10 +806,17 @@ pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
     })
 }
 
-fn analyse_section(
-    s: &Section,
+/// Vehicle figures a section's analysis needs.
+struct VehicleContext {
+    /// Rear contact (x, y), m.
     rear_contact: nalgebra::Vector2<f64>,
-) -> Result<SectionKinematics, String> {
+    /// Wheelbase (front contacts' mean x − rear contact x) and the height
+    /// of the centre of mass of the parts and wheels, m; None for a rig.
+    wheelbase_and_cg_height_m: Option<(f64, f64)>,
+}
+
+fn analyse_section(s: &Section, ctx: &VehicleContext) -> Result<SectionKinematics, String> {
+    let rear_contact = ctx.rear_contact;
     let st = setup(s)?;
     let l = &st.linkage;
     let design_in = st.input(0.0, &all_travel(0.0));
@@ -867,6 +929,48 @@ fn analyse_section(
         _ => None,
     };
     let roll_centres = roll_centre_row(s, &st, &design_in, &design.pose);
+    let front_axle = s.id == crate::spec::SectionId::Front;
+    let side_view: Vec<SideViewRow> = wheels
+        .iter()
+        .filter_map(|(n, w)| {
+            let body = l.wheels[w.0].body;
+            let sv = metrics::side_view_instant_centre(l, &design.pose, body)?;
+            let g = geo(&design.pose, *w);
+            let c = g.contact_m;
+            // Towards the vehicle's middle: rearwards from a front wheel.
+            let inward = if front_axle { -1.0 } else { 1.0 };
+            let (ic_mm, length, angle) = match sv {
+                FrontViewPoint::Finite(p) => (
+                    Some([p.x * 1e3, p.y * 1e3]),
+                    Some((p.x - c.x).abs() * 1e3),
+                    (p.y - c.z).atan2((p.x - c.x) * inward),
+                ),
+                FrontViewPoint::AtInfinity(d) => {
+                    let d = if d.x * inward < 0.0 { -d } else { d };
+                    (None, None, d.y.atan2(d.x * inward))
+                }
+            };
+            let fv =
+                metrics::carrier_instant_centre(l, &design.pose, body).and_then(
+                    |(ic, _)| match ic {
+                        FrontViewPoint::Finite(p) => Some((p.x - c.y).abs() * 1e3),
+                        FrontViewPoint::AtInfinity(_) => None,
+                    },
+                );
+            // Rounding noise (−1e−17 rad) is shown as 0.
+            let angle = if angle.abs() < 1e-12 { 0.0 } else { angle };
+            Some(SideViewRow {
+                wheel: n.clone(),
+                ic_mm,
+                swing_arm_length_mm: length,
+                front_view_swing_arm_length_mm: fv,
+                anti_angle_deg: angle.to_degrees(),
+                anti_percent: ctx
+                    .wheelbase_and_cg_height_m
+                    .map(|(wb, h)| 100.0 * angle.tan() * wb / h),
+            })
+        })
+        .collect();
     // Velocity ratios along parallel travel of every wheel of the section.
     let mut ratios = Vec::new();
     let travel_w: Vec<f64> = st
@@ -1027,6 +1131,7 @@ fn analyse_section(
         wheels: wheel_rows,
         rates,
         instant_centres: ics,
+        side_view,
         roll_centre_height_mm,
         roll_centres,
         ratios,
@@ -1324,6 +1429,35 @@ pub fn render_text(r: &KinematicsReport) -> String {
             }
             if let Some(m) = ic.tie_rod_misalignment {
                 let _ = write!(o, "; tie rod off by {m:.3} {}", ic.misalignment_unit);
+            }
+            let _ = writeln!(o);
+        }
+        for sv in &s.side_view {
+            let _ = write!(
+                o,
+                "  {:<10} side-view IC {}",
+                sv.wheel,
+                sv.ic_mm.map_or("at infinity".to_string(), |p| format!(
+                    "at x {:.1} z {:.1} mm (swing arm {:.1} mm)",
+                    p[0],
+                    p[1],
+                    sv.swing_arm_length_mm.unwrap_or(f64::NAN)
+                ))
+            );
+            if let Some(f) = sv.front_view_swing_arm_length_mm {
+                let _ = write!(o, ", front-view swing arm {f:.1} mm");
+            }
+            let _ = write!(o, ", anti angle {:+.2}°", sv.anti_angle_deg);
+            if let Some(a) = sv.anti_percent {
+                let _ = write!(
+                    o,
+                    ", {} {a:+.1} % (all braking on this axle)",
+                    if s.section == "front" {
+                        "anti-dive"
+                    } else {
+                        "anti-lift"
+                    }
+                );
             }
             let _ = writeln!(o);
         }
