@@ -358,6 +358,29 @@ fn research_turning_radii_are_consistent() {
         "{k:?}"
     );
     assert!(k.rear_centre_radius_mm < k.outer_front_radius_mm);
+    // The steer sweep's Ackermann columns at full lock are the lock row's
+    // (the two poses are reached along different paths and solved to the
+    // 1e-10 residual: they agree to ~1e-5 mm of radius); the sweep is
+    // mirror-symmetric (left lock = right lock).
+    let c = v.rear.wheels[0].design_contact_m();
+    let ranges = trikelab::kin::SweepRanges {
+        rear_contact_m: Some([c.x, c.y]),
+        ..Default::default()
+    };
+    let rows =
+        trikelab::kin::run_sweep_with(&v.front, trikelab::kin::SweepKind::Steer, &ranges).unwrap();
+    let (first, last) = (
+        rows[0].ackermann.unwrap(),
+        rows.last().unwrap().ackermann.unwrap(),
+    );
+    assert!((last[0] - k.ideal_outer_deg).abs() < 1e-6 && (last[2] - k.percent_exact).abs() < 1e-5);
+    assert!((last[3] - k.rear_centre_radius_mm).abs() < 1e-4, "{last:?}");
+    // Magnitudes (the Ackermann figures of a right turn are those of the
+    // mirrored left turn).
+    for i in 0..4 {
+        assert!((first[i] - last[i]).abs() < 1e-4, "{first:?} {last:?}");
+    }
+    assert!(rows[rows.len() / 2].ackermann.is_none());
 }
 
 /// Outputs with closed forms: a parallelogram front (arms parallel and
@@ -528,5 +551,27 @@ fn side_view_geometry_of_the_reference_trike() {
             sv.ic_mm.is_none() && sv.anti_angle_deg.abs() < 1e-9,
             "{sv:?}"
         );
+    }
+}
+
+/// Hub trail: with the contact under the wheel centre (no camber or steer
+/// at the design position) the steering axis is `h tan(caster)` further
+/// back at the centre's height h than on the road: hub trail = ground trail
+/// − h tan(caster).
+#[test]
+fn hub_trail_from_ground_trail_and_caster() {
+    for name in ["research_2f1r", "reference_2f1r"] {
+        let v = spec::load(&root().join(format!("configs/vehicles/{name}.toml"))).unwrap();
+        let r = trikelab::kin::analyse(&v).unwrap();
+        for w in &r.sections[0].wheels {
+            let h = w.center_mm[2] - w.contact_mm[2];
+            let want = w.ground_trail_mm - h * w.caster_deg.to_radians().tan();
+            assert!(
+                (w.hub_trail_mm - want).abs() < 1e-9,
+                "{name} {}: {} vs {want}",
+                w.wheel,
+                w.hub_trail_mm
+            );
+        }
     }
 }

@@ -66,6 +66,10 @@ pub struct WheelGeometry {
     pub scrub_radius_m: f64,
     /// Kingpin offset at wheel-centre height, m.
     pub kingpin_offset_m: f64,
+    /// Hub trail: the along-road distance from the wheel centre to the
+    /// steering axis at wheel-centre height, m, positive when the axis is
+    /// ahead of the centre (the ground trail's sign).
+    pub hub_trail_m: f64,
 }
 
 /// The steering axis of a wheel carrier: the axis of a revolute joint on it,
@@ -147,6 +151,7 @@ pub fn wheel_geometry(l: &Linkage, pose: &Pose, w: WheelId) -> WheelGeometry {
     let lateral = z.cross(&fwd); // points left
     let axis = steering_axis(l, pose, wh.body);
     let (mut caster, mut kpi, mut trail, mut scrub, mut offset) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut hub_trail = 0.0;
     if let Some(ax) = axis {
         let u = ax.up;
         caster = (-u.x).atan2(u.z);
@@ -161,6 +166,7 @@ pub fn wheel_geometry(l: &Linkage, pose: &Pose, w: WheelId) -> WheelGeometry {
             let h = at_z(c.z);
             let lat_c = (h - c).dot(&lateral);
             offset = if s == 0.0 { lat_c } else { -lat_c * s };
+            hub_trail = (h - c).dot(&fwd);
         }
     }
     WheelGeometry {
@@ -176,6 +182,7 @@ pub fn wheel_geometry(l: &Linkage, pose: &Pose, w: WheelId) -> WheelGeometry {
         mechanical_trail_m: trail * caster.cos(),
         scrub_radius_m: scrub,
         kingpin_offset_m: offset,
+        hub_trail_m: hub_trail,
     }
 }
 

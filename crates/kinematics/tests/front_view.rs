@@ -439,6 +439,7 @@ fn wheel_at(contact: (f64, f64), steer_deg: f64) -> WheelGeometry {
         mechanical_trail_m: 0.0,
         scrub_radius_m: 0.0,
         kingpin_offset_m: 0.0,
+        hub_trail_m: 0.0,
     }
 }
 

@@ -428,6 +428,10 @@ fn kinematics_sweep(
             travel_m: a.travel,
             steer: a.steer.clone(),
             roll_deg: a.roll,
+            rear_contact_m: v.rear.wheels.first().map(|w| {
+                let c = w.design_contact_m();
+                [c.x, c.y]
+            }),
         };
         let rows = match crate::kin::run_sweep_with(s, kind, &ranges) {
             Ok(r) => r,

@@ -520,6 +520,8 @@ pub struct WheelRow {
     pub scrub_radius_mm: f64,
     /// Kingpin offset at the wheel centre, mm.
     pub kingpin_offset_mm: f64,
+    /// Hub trail (steering axis ahead of the wheel centre at its height), mm.
+    pub hub_trail_mm: f64,
     /// Wheel centre, mm.
     pub center_mm: [f64; 3],
     /// Contact point, mm.
@@ -538,6 +540,7 @@ fn wheel_row(name: &str, g: &metrics::WheelGeometry) -> WheelRow {
         mechanical_trail_mm: g.mechanical_trail_m * 1e3,
         scrub_radius_mm: g.scrub_radius_m * 1e3,
         kingpin_offset_mm: g.kingpin_offset_m * 1e3,
+        hub_trail_mm: g.hub_trail_m * 1e3,
         center_mm: [g.center_m.x * 1e3, g.center_m.y * 1e3, g.center_m.z * 1e3],
         contact_mm: [
             g.contact_m.x * 1e3,
@@ -1365,7 +1368,7 @@ pub fn render_text(r: &KinematicsReport) -> String {
         for w in &s.wheels {
             let _ = writeln!(
                 o,
-                "  {:<10} steer {:+.3} toe {:+.3} camber {:+.3} caster {:.3} KPI {:.3} trail {:.1} (normal {:.1}) scrub {:.1} offset {:.1}",
+                "  {:<10} steer {:+.3} toe {:+.3} camber {:+.3} caster {:.3} KPI {:.3} trail {:.1} (normal {:.1}) scrub {:.1} offset {:.1} hub trail {:.1}",
                 w.wheel,
                 w.steer_deg,
                 w.toe_deg,
@@ -1375,7 +1378,8 @@ pub fn render_text(r: &KinematicsReport) -> String {
                 w.ground_trail_mm,
                 w.mechanical_trail_mm,
                 w.scrub_radius_mm,
-                w.kingpin_offset_mm
+                w.kingpin_offset_mm,
+                w.hub_trail_mm
             );
         }
         for rr in &s.rates {
@@ -1591,6 +1595,15 @@ pub struct SweepRow {
     pub residual: f64,
     /// Why the pose failed.
     pub error: Option<String>,
+    /// Steer sweeps of two-wheel sections with the rear contact known:
+    /// ideal (Ackermann) outer steer, error (outer − ideal), deg, exact
+    /// Ackermann percentage, rear-centre turning radius (mm); None when
+    /// straight ahead or not applicable.
+    pub ackermann: Option<[f64; 4]>,
+    /// Steer sweeps: wheel lift of each wheel, mm — how far its contact
+    /// rose above the design road with the wheel centre held at its height
+    /// (the body is lifted by as much when the contact stays on the road).
+    pub wheel_lift_mm: Vec<f64>,
     /// Joint motion limits of the file exceeded at this pose.
     pub limit_violations: Vec<String>,
     /// Wheels whose travel at this pose lies beyond the section's stroke
@@ -1680,6 +1693,9 @@ pub struct SweepRanges {
     pub steer: Option<String>,
     /// Body roll START:STOP:STEP, deg.
     pub roll_deg: Option<[f64; 3]>,
+    /// The vehicle's rear contact (x, y), m: with it a steer sweep of a
+    /// two-wheel section reports the Ackermann figures at every pose.
+    pub rear_contact_m: Option<[f64; 2]>,
 }
 
 /// Most poses one sweep may ask for.
@@ -1925,6 +1941,8 @@ pub fn run_sweep_with(
                 iterations: 0,
                 residual: f64::NAN,
                 error: None,
+                ackermann: None,
+                wheel_lift_mm: Vec::new(),
                 limit_violations: Vec::new(),
                 beyond_stroke: Vec::new(),
             };
@@ -1974,6 +1992,32 @@ pub fn run_sweep_with(
                             -1.0 / dl
                         })
                         .collect();
+                    if kind == SweepKind::Steer {
+                        let g: Vec<metrics::WheelGeometry> = (0..nw)
+                            .map(|i| metrics::wheel_geometry(l, &sol.pose, WheelId(i)))
+                            .collect();
+                        row.wheel_lift_mm = g.iter().map(|x| x.contact_m.z * 1e3).collect();
+                        if let ([a, b], Some(rc)) = (g.as_slice(), ranges.rear_contact_m) {
+                            let (left, right) = if a.center_m.y > b.center_m.y {
+                                (a, b)
+                            } else {
+                                (b, a)
+                            };
+                            row.ackermann = metrics::ackermann(
+                                left,
+                                right,
+                                nalgebra::Vector2::new(rc[0], rc[1]),
+                            )
+                            .map(|k| {
+                                [
+                                    k.ideal_outer_rad.to_degrees(),
+                                    k.error_rad.to_degrees(),
+                                    k.percent_exact,
+                                    k.rear_centre_radius_m * 1e3,
+                                ]
+                            });
+                        }
+                    }
                     row.iterations = sol.iterations;
                     row.residual = sol.max_residual;
                     row.limit_violations = limit_violations(s, l, &sol.pose);
@@ -2055,6 +2099,7 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             "scrub_mm",
             "mechanical_trail_mm",
             "kingpin_offset_mm",
+            "hub_trail_mm",
             "center_x_mm",
             "center_y_mm",
             "center_z_mm",
@@ -2084,6 +2129,15 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
     {
         let _ = write!(o, ",{e}_velocity_ratio");
     }
+    let steer_cols = rows.iter().any(|r| !r.wheel_lift_mm.is_empty());
+    if steer_cols {
+        o.push_str(
+            ",ideal_outer_deg,ackermann_error_deg,ackermann_percent_exact,rear_centre_radius_mm",
+        );
+        for w in &wheels {
+            let _ = write!(o, ",{w}_lift_mm");
+        }
+    }
     o.push_str(",iterations,residual,error,limits,beyond_stroke\n");
     for r in rows {
         let _ = write!(o, "{}", r.steer_input);
@@ -2105,6 +2159,7 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                         w.scrub_radius_mm,
                         w.mechanical_trail_mm,
                         w.kingpin_offset_mm,
+                        w.hub_trail_mm,
                         w.center_mm[0],
                         w.center_mm[1],
                         w.center_mm[2],
@@ -2120,7 +2175,7 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                 }
             }
             None => {
-                for _ in 0..18 * wheels.len() {
+                for _ in 0..19 * wheels.len() {
                     o.push(',');
                 }
             }
@@ -2138,6 +2193,24 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
         if r.wheels.is_none() {
             for _ in 0..2 * (s.springs.len() + s.dampers.len()) {
                 o.push(',');
+            }
+        }
+        if steer_cols {
+            match r.ackermann {
+                Some(a) => {
+                    for v in a {
+                        let _ = write!(o, ",{v}");
+                    }
+                }
+                None => o.push_str(",,,,"),
+            }
+            for k in 0..wheels.len() {
+                match r.wheel_lift_mm.get(k) {
+                    Some(v) => {
+                        let _ = write!(o, ",{v}");
+                    }
+                    None => o.push(','),
+                }
             }
         }
         let err = r
