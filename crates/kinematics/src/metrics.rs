@@ -767,6 +767,67 @@ pub fn roll_centres(
     }
 }
 
+/// `inp` with drivers `free[k]` (which move wheel `wheels[k]` relative to
+/// the body, e.g. its travel) replaced by "that wheel on the road rolled by
+/// `phi` about x through the origin, seen from the body": normal
+/// `(0, sin φ, cos φ)`, offset 0 — the body rolled by φ (left side up for
+/// φ > 0) with both wheels on the road.
+pub fn road_rolled_input(
+    inp: &crate::solve::PoseInput,
+    wheels: [WheelId; 2],
+    free: [usize; 2],
+    phi: f64,
+) -> crate::solve::PoseInput {
+    let normal = nalgebra::Unit::new_normalize(Vector3::new(0.0, phi.sin(), phi.cos()));
+    let mut out = inp.clone();
+    for (w, k) in wheels.iter().zip(free) {
+        if let Some(d) = out.drivers.get_mut(k) {
+            *d = crate::solve::Driver::WheelOnPlane {
+                wheel: *w,
+                normal,
+                offset_m: 0.0,
+            };
+        }
+    }
+    out
+}
+
+/// Roll steer and roll camber of two wheels: d(steer)/dφ (steer relative to
+/// the body) and d(inclination to the road)/dφ ([`wheel_on_road`]) per unit
+/// of body roll φ with both wheels on the road ([`road_rolled_input`]), by
+/// central differences of poses solved at φ = ± `h` from `pose` (solved for
+/// `inp`). `None` when either pose does not solve.
+pub fn roll_rates(
+    l: &Linkage,
+    inp: &crate::solve::PoseInput,
+    pose: &Pose,
+    wheels: [WheelId; 2],
+    free: [usize; 2],
+    h: f64,
+    params: &crate::solve::SolverParams,
+) -> Option<[(f64, f64); 2]> {
+    let solve = |phi: f64| {
+        crate::solve::solve_pose(
+            l,
+            &road_rolled_input(inp, wheels, free, phi),
+            pose,
+            params,
+            &format!("roll {:.2}°", phi.to_degrees()),
+        )
+        .ok()
+    };
+    let (p, m) = (solve(h)?, solve(-h)?);
+    let n = |phi: f64| Vector3::new(0.0, phi.sin(), phi.cos());
+    let rate = |w: WheelId| {
+        let steer = |q: &Pose| wheel_geometry(l, q, w).steer_rad;
+        let rs = (steer(&p.pose) - steer(&m.pose)) / (2.0 * h);
+        let rc = (wheel_on_road(l, &p.pose, w, &n(h)).1 - wheel_on_road(l, &m.pose, w, &n(-h)).1)
+            / (2.0 * h);
+        (rs, rc)
+    };
+    Some([rate(wheels[0]), rate(wheels[1])])
+}
+
 /// Distance between two body points at a pose.
 pub fn point_distance(pose: &Pose, a: (BodyId, &Point3<f64>), b: (BodyId, &Point3<f64>)) -> f64 {
     (pose.body(b.0).point(b.1) - pose.body(a.0).point(a.1)).norm()

@@ -563,3 +563,29 @@ fn side_view_instant_centre_of_inclined_arms_and_of_a_swing_arm() {
     let sv = finite(side_view_instant_centre(&l, &Pose::design(&l), l.wheels[0].body).unwrap());
     assert!((sv - Vector2::new(-0.5, 0.35)).norm() < 1e-15, "{sv:?}");
 }
+
+#[test]
+fn a_parallelogram_rolls_its_wheels_with_the_body() {
+    // Parallel equal arms: the knuckles translate relative to the body, so
+    // each wheel's inclination to the road changes by ∓ the body roll.
+    let l = Linkage::new(&vehicle(&parallel(), [0.0; 4])).unwrap();
+    let (inp, pose) = solved(&l, [0.0, 0.0]);
+    let r = roll_rates(
+        &l,
+        &inp,
+        &pose,
+        [WheelId(0), WheelId(1)],
+        [0, 1],
+        1e-3,
+        &SolverParams {
+            tolerance: 1e-13,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (r[0].1 + 1.0).abs() < 1e-6 && (r[1].1 - 1.0).abs() < 1e-6,
+        "{r:?}"
+    );
+    assert!(r[0].0.abs() < 1e-6 && r[1].0.abs() < 1e-6, "{r:?}");
+}

@@ -857,7 +857,7 @@ fn analyse_section(s: &Section, ctx: &VehicleContext) -> Result<SectionKinematic
         .collect();
     // Rates by implicit differentiation along single-wheel travel and steer.
     let mut rates = Vec::new();
-    let roll_rates = roll_coefficients(s, &st, &design.pose);
+    let roll_rates = roll_coefficients(&st, &design_in, &design.pose);
     for (n, w) in &wheels {
         let k = st.roles.iter().position(|r| *r == Role::Travel(n.clone()));
         let steer_k = st.roles.iter().position(|r| *r == Role::Steer);
@@ -1146,59 +1146,39 @@ fn analyse_section(s: &Section, ctx: &VehicleContext) -> Result<SectionKinematic
     })
 }
 
-/// Camber of a wheel relative to a road of unit normal `n` (body frame), rad,
-/// top outboard positive (the wheel's inclination to the road).
-fn road_camber(l: &Linkage, pose: &Pose, w: WheelId, n: &nalgebra::Vector3<f64>) -> f64 {
-    metrics::wheel_on_road(l, pose, w, n).1
-}
-
 /// Roll steer and roll camber of each wheel of a two-wheel section (both
-/// travels driven): central differences of poses solved with the road rolled
-/// by ± 0.5° (as in the tilt sweep), deg per deg. Empty otherwise.
-fn roll_coefficients(s: &Section, st: &Setup, design: &Pose) -> Vec<(Option<f64>, Option<f64>)> {
+/// travels driven): `trike_kinematics::metrics::roll_rates` at ± 0.5° of
+/// roll, deg per deg. Empty otherwise.
+fn roll_coefficients(
+    st: &Setup,
+    design_in: &PoseInput,
+    design: &Pose,
+) -> Vec<(Option<f64>, Option<f64>)> {
     let l = &st.linkage;
     let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
-    if names.len() != 2
-        || !names
-            .iter()
-            .all(|n| st.roles.contains(&Role::Travel(n.clone())))
-    {
+    let k: Vec<usize> = names
+        .iter()
+        .filter_map(|n| st.roles.iter().position(|r| *r == Role::Travel(n.clone())))
+        .collect();
+    let ([_, _], [k0, k1]) = (names.as_slice(), k.as_slice()) else {
         return Vec::new();
-    }
-    let h = 0.5f64.to_radians();
+    };
     let params = SolverParams {
         tolerance: 1e-13,
         ..Default::default()
     };
-    let solve = |phi: f64| {
-        let stp = Step {
-            steer: 0.0,
-            travel: vec![f64::NAN; 2],
-            tilt: Some(phi),
-        };
-        solve_pose(
-            l,
-            &step_input(st, l, &names, &stp),
-            design,
-            &params,
-            &format!("{} roll {:.1}°", s.id.key(), phi.to_degrees()),
-        )
-        .ok()
-    };
-    let (Some(p), Some(m)) = (solve(h), solve(-h)) else {
-        return vec![(None, None); 2];
-    };
-    let n = |phi: f64| nalgebra::Vector3::new(0.0, phi.sin(), phi.cos());
-    (0..2)
-        .map(|i| {
-            let w = WheelId(i);
-            let steer = |q: &Pose| metrics::wheel_geometry(l, q, w).steer_rad;
-            let rs = (steer(&p.pose) - steer(&m.pose)) / (2.0 * h);
-            let rc = (road_camber(l, &p.pose, w, &n(h)) - road_camber(l, &m.pose, w, &n(-h)))
-                / (2.0 * h);
-            (Some(rs), Some(rc))
-        })
-        .collect()
+    match metrics::roll_rates(
+        l,
+        design_in,
+        design,
+        [WheelId(0), WheelId(1)],
+        [*k0, *k1],
+        0.5f64.to_radians(),
+        &params,
+    ) {
+        Some(r) => r.iter().map(|(a, b)| (Some(*a), Some(*b))).collect(),
+        None => vec![(None, None); 2],
+    }
 }
 
 /// Roll centres of a two-wheel section whose two wheel travels are driven:
