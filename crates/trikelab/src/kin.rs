@@ -466,6 +466,35 @@ impl Setup {
     pub fn steers(&self) -> bool {
         self.roles.contains(&Role::Steer)
     }
+
+    /// Whether the steering input is a rack (a prismatic joint's travel, m)
+    /// rather than a handlebar angle (rad).
+    pub fn rack(&self) -> bool {
+        self.base
+            .iter()
+            .any(|d| matches!(d, Driver::JointSlide { .. }))
+            && self.steers()
+    }
+}
+
+/// The steering input in the unit of its joint, for messages: `rack
+/// 30.0 mm` for a prismatic steering joint (value in m), `handlebar 1.7°`
+/// for a revolute one (value in rad), with `decimals` decimals.
+pub fn steer_label(rack: bool, value: f64, decimals: usize) -> String {
+    if rack {
+        format!("rack {:.*} mm", decimals, value * 1e3)
+    } else {
+        format!("handlebar {:.*}°", decimals, value.to_degrees())
+    }
+}
+
+/// A steering input in report units: mm of rack travel or deg of handlebar.
+pub fn steer_report_value(rack: bool, value: f64) -> f64 {
+    if rack {
+        value * 1e3
+    } else {
+        value.to_degrees()
+    }
 }
 
 /// Geometry of one wheel, in report units (deg, mm).
@@ -491,6 +520,8 @@ pub struct WheelRow {
     pub scrub_radius_mm: f64,
     /// Kingpin offset at the wheel centre, mm.
     pub kingpin_offset_mm: f64,
+    /// Hub trail (steering axis ahead of the wheel centre at its height), mm.
+    pub hub_trail_mm: f64,
     /// Wheel centre, mm.
     pub center_mm: [f64; 3],
     /// Contact point, mm.
@@ -509,6 +540,7 @@ fn wheel_row(name: &str, g: &metrics::WheelGeometry) -> WheelRow {
         mechanical_trail_mm: g.mechanical_trail_m * 1e3,
         scrub_radius_mm: g.scrub_radius_m * 1e3,
         kingpin_offset_mm: g.kingpin_offset_m * 1e3,
+        hub_trail_mm: g.hub_trail_m * 1e3,
         center_mm: [g.center_m.x * 1e3, g.center_m.y * 1e3, g.center_m.z * 1e3],
         contact_mm: [
             g.contact_m.x * 1e3,
@@ -526,10 +558,21 @@ pub struct RateRow {
     /// Bump steer, deg per m of the wheel's own travel (None when the
     /// wheel's travel is not a driven coordinate).
     pub bump_steer_deg_per_m: Option<f64>,
+    /// Bump steer as toe change, deg per m of the wheel's own travel
+    /// (toe-in positive on both sides, as LSA and Adams/Car report it).
+    pub bump_toe_deg_per_m: Option<f64>,
+    /// The same, deg per mm.
+    pub bump_toe_deg_per_mm: Option<f64>,
     /// Camber gain, deg per m of the wheel's own travel.
     pub camber_gain_deg_per_m: Option<f64>,
     /// Steer ratio: wheel steer per handlebar angle (None without steering).
     pub steer_ratio: Option<f64>,
+    /// Roll steer: wheel steer (relative to the body) per degree of body
+    /// roll with both wheels on the road, deg/deg (two-wheel sections).
+    pub roll_steer_deg_per_deg: Option<f64>,
+    /// Roll camber: camber relative to the road per degree of body roll,
+    /// deg/deg (two-wheel sections).
+    pub roll_camber_deg_per_deg: Option<f64>,
 }
 
 /// Front-view instant centre and tie-rod alignment of a wheel carrier.
@@ -548,6 +591,32 @@ pub struct InstantCentreRow {
     pub misalignment_unit: &'static str,
 }
 
+/// Side-view geometry of one wheel (docs/conventions.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct SideViewRow {
+    /// Wheel.
+    pub wheel: String,
+    /// Side-view instant centre (x, z) mm, in the plane through the wheel
+    /// centre; None when at infinity (arms parallel in side view).
+    pub ic_mm: Option<[f64; 2]>,
+    /// Side-view swing-arm length: longitudinal distance from the contact
+    /// to the instant centre, mm (None at infinity).
+    pub swing_arm_length_mm: Option<f64>,
+    /// Front-view swing-arm length: lateral distance from the contact to the
+    /// front-view instant centre, mm (None without one or at infinity).
+    pub front_view_swing_arm_length_mm: Option<f64>,
+    /// Anti angle: the slope of the line from the contact to the side-view
+    /// instant centre, deg, positive when it rises towards the vehicle's
+    /// middle (behind a front wheel, ahead of a rear one); with the centre
+    /// at infinity the arms' side-view slope, same sign.
+    pub anti_angle_deg: f64,
+    /// Anti-dive (front) or anti-lift (rear) under braking with outboard
+    /// brakes, all the braking on this axle: 100 tan(anti angle) L / h, %
+    /// (L wheelbase, h centre-of-mass height of the parts and wheels); None
+    /// without a wheelbase (a corner rig).
+    pub anti_percent: Option<f64>,
+}
+
 /// Velocity ratio of a spring or damper.
 #[derive(Debug, Clone, Serialize)]
 pub struct RatioRow {
@@ -556,6 +625,12 @@ pub struct RatioRow {
     /// Wheel velocity over compression velocity when every wheel of the
     /// section moves together (parallel travel), at the design position.
     pub velocity_ratio: f64,
+    /// Installation (motion) ratio: compression per unit of wheel travel,
+    /// 1 / velocity ratio.
+    pub motion_ratio: f64,
+    /// Wheel rate of a spring with a rate in the file: rate / VR², N/mm
+    /// (each wheel of the section moving together; dampers: None).
+    pub wheel_rate_n_per_mm: Option<f64>,
     /// Design value typed in the file, if any.
     pub file_value: Option<f64>,
 }
@@ -563,8 +638,12 @@ pub struct RatioRow {
 /// Steering at full lock.
 #[derive(Debug, Clone, Serialize)]
 pub struct LockRow {
-    /// Handlebar angle, deg.
-    pub handlebar_deg: f64,
+    /// Handlebar angle, deg (handlebar steering; absent for a rack).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub handlebar_deg: Option<f64>,
+    /// Rack travel, mm (rack steering; absent for a handlebar).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rack_mm: Option<f64>,
     /// Inner wheel steer, deg.
     pub inner_deg: f64,
     /// Outer wheel steer, deg.
@@ -577,8 +656,44 @@ pub struct LockRow {
     pub percent_simple: f64,
     /// Ackermann percentage, exact definition.
     pub percent_exact: f64,
-    /// Turning radius of the outer front contact point, mm.
+    /// Turning radius of the outer front contact point, mm (the same figure
+    /// as `outer_front_radius_mm`; the name study files read).
     pub turning_radius_mm: f64,
+    /// Turning radius of the outer front contact point about the turn
+    /// centre, mm.
+    pub outer_front_radius_mm: f64,
+    /// Turning radius of the rear contact (the rear-centre radius the
+    /// paper's requirement reads), mm.
+    pub rear_centre_radius_mm: f64,
+    /// Kerb-to-kerb turning circle (diameter), mm.
+    pub kerb_to_kerb_diameter_mm: f64,
+}
+
+/// One roll centre of a two-wheel section and its migration.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RollCentre {
+    /// At the design position, (y, z) mm; None at infinity or undefined.
+    pub design_mm: Option<[f64; 2]>,
+    /// Range (min, max) of its height over ± stroke of parallel travel, mm.
+    pub height_over_travel_mm: Option<[f64; 2]>,
+    /// Range of its height above the road over ± 5° of body roll (both
+    /// wheels on the road, as in the tilt sweep), mm.
+    pub height_over_roll_mm: Option<[f64; 2]>,
+    /// Range of its lateral position (body y) over that roll, mm.
+    pub y_over_roll_mm: Option<[f64; 2]>,
+}
+
+/// Geometric and kinematic roll centres of a two-wheel section
+/// (docs/models.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct RollCentreRow {
+    /// Geometric: where the lines from each contact through its carrier's
+    /// front-view instant centre cross.
+    pub geometric: RollCentre,
+    /// Kinematic: the point the body rolls about for a small roll with both
+    /// contacts on the road and not sliding sideways, from the linkage's
+    /// velocities.
+    pub kinematic: RollCentre,
 }
 
 /// Kinematics of one section.
@@ -606,8 +721,14 @@ pub struct SectionKinematics {
     pub rates: Vec<RateRow>,
     /// Instant centres.
     pub instant_centres: Vec<InstantCentreRow>,
-    /// Kinematic roll centre height, mm (two-wheel sections with finite roll centre).
+    /// Side-view instant centres, swing-arm lengths, anti geometry.
+    pub side_view: Vec<SideViewRow>,
+    /// Geometric roll centre height, mm (two-wheel sections with a finite
+    /// geometric roll centre): kept under its former name.
     pub roll_centre_height_mm: Option<f64>,
+    /// Geometric and kinematic roll centres and their migration (two-wheel
+    /// sections whose wheels both have a front-view instant centre).
+    pub roll_centres: Option<RollCentreRow>,
     /// Velocity ratios of springs and dampers.
     pub ratios: Vec<RatioRow>,
     /// Largest toe change over ± stroke of parallel travel, deg.
@@ -620,6 +741,8 @@ pub struct SectionKinematics {
     pub contact_x_change_mm: Option<f64>,
     /// Full lock (left turn).
     pub lock: Option<LockRow>,
+    /// Whether the steering input is a rack (mm) rather than a handlebar (deg).
+    pub rack_steering: bool,
 }
 
 /// Kinematics of the whole vehicle.
@@ -637,18 +760,48 @@ fn all_travel(w: f64) -> impl Fn(&str) -> f64 {
 
 /// Analyses every section with a mechanism.
 pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
-    let rear_x = v
+    let rear_contact = v
         .rear
         .wheels
         .first()
+        .map(|w| {
+            let c = w.design_contact_m();
+            nalgebra::Vector2::new(c.x, c.y)
+        })
+        .unwrap_or_else(nalgebra::Vector2::zeros);
+    let front_x: Vec<f64> = v
+        .front
+        .wheels
+        .iter()
         .map(|w| w.design_contact_m().x)
-        .unwrap_or(0.0);
+        .collect();
+    let mass: f64 = v.parts.iter().map(|p| p.mass_kg).sum::<f64>()
+        + v.sections()
+            .into_iter()
+            .flat_map(|s| s.wheels.iter())
+            .map(|w| w.mass_kg)
+            .sum::<f64>();
+    let moment: f64 = v.parts.iter().map(|p| p.mass_kg * p.com_m.z).sum::<f64>()
+        + v.sections()
+            .into_iter()
+            .flat_map(|s| s.wheels.iter())
+            .map(|w| w.mass_kg * w.center_m.z)
+            .sum::<f64>();
+    let wheelbase = (!front_x.is_empty() && !v.rear.wheels.is_empty())
+        .then(|| front_x.iter().sum::<f64>() / front_x.len() as f64 - rear_contact.x);
+    let ctx = VehicleContext {
+        rear_contact,
+        wheelbase_and_cg_height_m: match wheelbase {
+            Some(wb) if wb > 0.0 && mass > 0.0 && moment > 0.0 => Some((wb, moment / mass)),
+            _ => None,
+        },
+    };
     let mut sections = Vec::new();
     for s in v.sections() {
         if s.links.is_empty() {
             continue;
         }
-        sections.push(analyse_section(s, rear_x)?);
+        sections.push(analyse_section(s, &ctx)?);
     }
     Ok(KinematicsReport {
         vehicle: v.name.clone(),
@@ -656,7 +809,17 @@ pub fn analyse(v: &Vehicle) -> Result<KinematicsReport, String> {
     })
 }
 
-fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String> {
+/// Vehicle figures a section's analysis needs.
+struct VehicleContext {
+    /// Rear contact (x, y), m.
+    rear_contact: nalgebra::Vector2<f64>,
+    /// Wheelbase (front contacts' mean x − rear contact x) and the height
+    /// of the centre of mass of the parts and wheels, m; None for a rig.
+    wheelbase_and_cg_height_m: Option<(f64, f64)>,
+}
+
+fn analyse_section(s: &Section, ctx: &VehicleContext) -> Result<SectionKinematics, String> {
+    let rear_contact = ctx.rear_contact;
     let st = setup(s)?;
     let l = &st.linkage;
     let design_in = st.input(0.0, &all_travel(0.0));
@@ -694,6 +857,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         .collect();
     // Rates by implicit differentiation along single-wheel travel and steer.
     let mut rates = Vec::new();
+    let roll_rates = roll_coefficients(&st, &design_in, &design.pose);
     for (n, w) in &wheels {
         let k = st.roles.iter().position(|r| *r == Role::Travel(n.clone()));
         let steer_k = st.roles.iter().position(|r| *r == Role::Steer);
@@ -707,11 +871,17 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         };
         let steer = |p: &Pose| geo(p, *w).steer_rad;
         let camber = |p: &Pose| geo(p, *w).camber_rad;
+        let toe = |p: &Pose| geo(p, *w).toe_rad;
+        let bump_toe = along(k, &toe).map(f64::to_degrees);
         rates.push(RateRow {
             wheel: n.clone(),
             bump_steer_deg_per_m: along(k, &steer).map(f64::to_degrees),
+            bump_toe_deg_per_m: bump_toe,
+            bump_toe_deg_per_mm: bump_toe.map(|x| x * 1e-3),
             camber_gain_deg_per_m: along(k, &camber).map(f64::to_degrees),
             steer_ratio: along(steer_k, &steer),
+            roll_steer_deg_per_deg: roll_rates.get(w.0).and_then(|r| r.0),
+            roll_camber_deg_per_deg: roll_rates.get(w.0).and_then(|r| r.1),
         });
     }
     // Instant centres and roll centre.
@@ -761,6 +931,49 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         },
         _ => None,
     };
+    let roll_centres = roll_centre_row(s, &st, &design_in, &design.pose);
+    let front_axle = s.id == crate::spec::SectionId::Front;
+    let side_view: Vec<SideViewRow> = wheels
+        .iter()
+        .filter_map(|(n, w)| {
+            let body = l.wheels[w.0].body;
+            let sv = metrics::side_view_instant_centre(l, &design.pose, body)?;
+            let g = geo(&design.pose, *w);
+            let c = g.contact_m;
+            // Towards the vehicle's middle: rearwards from a front wheel.
+            let inward = if front_axle { -1.0 } else { 1.0 };
+            let (ic_mm, length, angle) = match sv {
+                FrontViewPoint::Finite(p) => (
+                    Some([p.x * 1e3, p.y * 1e3]),
+                    Some((p.x - c.x).abs() * 1e3),
+                    (p.y - c.z).atan2((p.x - c.x) * inward),
+                ),
+                FrontViewPoint::AtInfinity(d) => {
+                    let d = if d.x * inward < 0.0 { -d } else { d };
+                    (None, None, d.y.atan2(d.x * inward))
+                }
+            };
+            let fv =
+                metrics::carrier_instant_centre(l, &design.pose, body).and_then(
+                    |(ic, _)| match ic {
+                        FrontViewPoint::Finite(p) => Some((p.x - c.y).abs() * 1e3),
+                        FrontViewPoint::AtInfinity(_) => None,
+                    },
+                );
+            // Rounding noise (−1e−17 rad) is shown as 0.
+            let angle = if angle.abs() < 1e-12 { 0.0 } else { angle };
+            Some(SideViewRow {
+                wheel: n.clone(),
+                ic_mm,
+                swing_arm_length_mm: length,
+                front_view_swing_arm_length_mm: fv,
+                anti_angle_deg: angle.to_degrees(),
+                anti_percent: ctx
+                    .wheelbase_and_cg_height_m
+                    .map(|(wb, h)| 100.0 * angle.tan() * wb / h),
+            })
+        })
+        .collect();
     // Velocity ratios along parallel travel of every wheel of the section.
     let mut ratios = Vec::new();
     let travel_w: Vec<f64> = st
@@ -784,9 +997,9 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         let elements = s
             .springs
             .iter()
-            .map(|x| (&x.name, x.velocity_ratio))
-            .chain(s.dampers.iter().map(|x| (&x.name, None)));
-        for (name, file_value) in elements {
+            .map(|x| (&x.name, x.velocity_ratio, x.rate_n_per_m))
+            .chain(s.dampers.iter().map(|x| (&x.name, None, None)));
+        for (name, file_value, rate) in elements {
             let (a, b) = (
                 marker(l, &format!("{name}.from")),
                 marker(l, &format!("{name}.to")),
@@ -795,9 +1008,12 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                 let len = |p: &Pose| metrics::point_distance(p, (a.0, &a.1), (b.0, &b.1));
                 let dl = derivative_along(&design.pose, &dq, &len);
                 if dl.abs() > 1e-12 {
+                    let vr = -1.0 / dl;
                     ratios.push(RatioRow {
                         element: name.clone(),
-                        velocity_ratio: -1.0 / dl,
+                        velocity_ratio: vr,
+                        motion_ratio: 1.0 / vr,
+                        wheel_rate_n_per_mm: rate.map(|k| k / (vr * vr) * 1e-3),
                         file_value,
                     });
                 }
@@ -862,6 +1078,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
     // Full lock, left turn.
     let lock = match (&s.steering, wheels.as_slice()) {
         (Some(steer), [(_, a), (_, b)]) if st.steers() => {
+            let rack = st.rack();
             let n = 20;
             let mut warm = design.pose.clone();
             let mut last = None;
@@ -871,7 +1088,7 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                 match st.solve(
                     &inp,
                     &warm,
-                    &format!("{} handlebar {:.1}°", s.id.key(), ang.to_degrees()),
+                    &format!("{} {}", s.id.key(), steer_label(rack, ang, 1)),
                 ) {
                     Ok(sol) => {
                         warm = sol.pose.clone();
@@ -887,8 +1104,9 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                 } else {
                     (gb, ga)
                 };
-                metrics::ackermann(&left, &right, rear_x).map(|ak| LockRow {
-                    handlebar_deg: ang.to_degrees(),
+                metrics::ackermann(&left, &right, rear_contact).map(|ak| LockRow {
+                    handlebar_deg: (!rack).then(|| ang.to_degrees()),
+                    rack_mm: rack.then_some(ang * 1e3),
                     inner_deg: ak.inner_rad.to_degrees(),
                     outer_deg: ak.outer_rad.to_degrees(),
                     ideal_outer_deg: ak.ideal_outer_rad.to_degrees(),
@@ -896,6 +1114,9 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
                     percent_simple: ak.percent_simple,
                     percent_exact: ak.percent_exact,
                     turning_radius_mm: ak.outer_radius_m * 1e3,
+                    outer_front_radius_mm: ak.outer_radius_m * 1e3,
+                    rear_centre_radius_mm: ak.rear_centre_radius_m * 1e3,
+                    kerb_to_kerb_diameter_mm: ak.kerb_to_kerb_diameter_m * 1e3,
                 })
             })
         }
@@ -913,13 +1134,166 @@ fn analyse_section(s: &Section, rear_x: f64) -> Result<SectionKinematics, String
         wheels: wheel_rows,
         rates,
         instant_centres: ics,
+        side_view,
         roll_centre_height_mm,
+        roll_centres,
         ratios,
         max_toe_change_deg,
         track_change_mm,
         contact_x_change_mm,
         lock,
+        rack_steering: st.rack(),
     })
+}
+
+/// Roll steer and roll camber of each wheel of a two-wheel section (both
+/// travels driven): `trike_kinematics::metrics::roll_rates` at ± 0.5° of
+/// roll, deg per deg. Empty otherwise.
+fn roll_coefficients(
+    st: &Setup,
+    design_in: &PoseInput,
+    design: &Pose,
+) -> Vec<(Option<f64>, Option<f64>)> {
+    let l = &st.linkage;
+    let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
+    let k: Vec<usize> = names
+        .iter()
+        .filter_map(|n| st.roles.iter().position(|r| *r == Role::Travel(n.clone())))
+        .collect();
+    let ([_, _], [k0, k1]) = (names.as_slice(), k.as_slice()) else {
+        return Vec::new();
+    };
+    let params = SolverParams {
+        tolerance: 1e-13,
+        ..Default::default()
+    };
+    match metrics::roll_rates(
+        l,
+        design_in,
+        design,
+        [WheelId(0), WheelId(1)],
+        [*k0, *k1],
+        0.5f64.to_radians(),
+        &params,
+    ) {
+        Some(r) => r.iter().map(|(a, b)| (Some(*a), Some(*b))).collect(),
+        None => vec![(None, None); 2],
+    }
+}
+
+/// Roll centres of a two-wheel section whose two wheel travels are driven:
+/// at the design position, over ± stroke of parallel travel (13 poses each
+/// way) and over ± 5° of body roll (1° steps, both wheels on the road).
+fn roll_centre_row(
+    s: &Section,
+    st: &Setup,
+    design_in: &PoseInput,
+    design: &Pose,
+) -> Option<RollCentreRow> {
+    let l = &st.linkage;
+    if l.wheels.len() != 2 {
+        return None;
+    }
+    let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
+    let k0 = st
+        .roles
+        .iter()
+        .position(|r| *r == Role::Travel(names[0].clone()))?;
+    let k1 = st
+        .roles
+        .iter()
+        .position(|r| *r == Role::Travel(names[1].clone()))?;
+    let wheels = [WheelId(0), WheelId(1)];
+    let at = |inp: &PoseInput, p: &Pose| metrics::roll_centres(l, inp, p, wheels, [k0, k1]);
+    let geo_point = |g: Option<FrontViewPoint>| match g {
+        Some(FrontViewPoint::Finite(p)) => Some(p),
+        _ => None,
+    };
+    // Rounding noise (−1e−15 m) is shown as 0, not "−0.0".
+    let clean = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
+    let mm = |p: nalgebra::Vector2<f64>| [clean(p.x) * 1e3, clean(p.y) * 1e3];
+    let d = at(design_in, design);
+    let mut row = RollCentreRow {
+        geometric: RollCentre {
+            design_mm: geo_point(d.geometric).map(mm),
+            ..Default::default()
+        },
+        kinematic: RollCentre {
+            design_mm: d.kinematic.map(mm),
+            ..Default::default()
+        },
+    };
+    let widen = |r: &mut Option<[f64; 2]>, v: Option<f64>| {
+        if let Some(v) = v {
+            let v = clean(v) * 1e3;
+            *r = Some(r.map_or([v, v], |r| [r[0].min(v), r[1].max(v)]));
+        }
+    };
+    let params = SolverParams::default();
+    let stroke = s.stroke_m.unwrap_or(0.03);
+    let mut seeds = vec![d];
+    for dir in [1.0, -1.0] {
+        let inputs: Vec<PoseInput> = (1..=12)
+            .map(|i| st.input(0.0, &all_travel(dir * stroke * i as f64 / 12.0)))
+            .collect();
+        let res = trike_kinematics::solve::sweep_from(l, &inputs, design, &params, &|i| {
+            format!(
+                "{} travel {:.1} mm",
+                s.id.key(),
+                dir * stroke * (i + 1) as f64 / 12.0 * 1e3
+            )
+        });
+        for (inp, r) in inputs.iter().zip(res) {
+            if let Ok(sol) = r {
+                seeds.push(at(inp, &sol.pose));
+            }
+        }
+    }
+    for rc in &seeds {
+        widen(
+            &mut row.geometric.height_over_travel_mm,
+            geo_point(rc.geometric).map(|p| p.y),
+        );
+        widen(
+            &mut row.kinematic.height_over_travel_mm,
+            rc.kinematic.map(|p| p.y),
+        );
+    }
+    // Body roll: the road rolled by φ about x through the origin, as seen
+    // from the body; heights above that road.
+    for dir in [1.0, -1.0] {
+        let steps: Vec<Step> = (0..=5)
+            .map(|i| Step {
+                steer: 0.0,
+                travel: vec![f64::NAN; 2],
+                tilt: Some(dir * (i as f64).to_radians()),
+            })
+            .collect();
+        let inputs: Vec<PoseInput> = steps.iter().map(|x| step_input(st, l, &names, x)).collect();
+        let res = trike_kinematics::solve::sweep_from(l, &inputs, design, &params, &|i| {
+            format!("{} roll {:.0}°", s.id.key(), dir * i as f64)
+        });
+        for ((inp, stp), r) in inputs.iter().zip(&steps).zip(res) {
+            let Ok(sol) = r else { continue };
+            let phi = stp.tilt.unwrap_or(0.0);
+            let height = |p: nalgebra::Vector2<f64>| p.x * phi.sin() + p.y * phi.cos();
+            let rc = at(inp, &sol.pose);
+            widen(
+                &mut row.geometric.height_over_roll_mm,
+                geo_point(rc.geometric).map(height),
+            );
+            widen(
+                &mut row.geometric.y_over_roll_mm,
+                geo_point(rc.geometric).map(|p| p.x),
+            );
+            widen(
+                &mut row.kinematic.height_over_roll_mm,
+                rc.kinematic.map(height),
+            );
+            widen(&mut row.kinematic.y_over_roll_mm, rc.kinematic.map(|p| p.x));
+        }
+    }
+    Some(row)
 }
 
 fn marker(
@@ -974,7 +1348,7 @@ pub fn render_text(r: &KinematicsReport) -> String {
         for w in &s.wheels {
             let _ = writeln!(
                 o,
-                "  {:<10} steer {:+.3} toe {:+.3} camber {:+.3} caster {:.3} KPI {:.3} trail {:.1} (normal {:.1}) scrub {:.1} offset {:.1}",
+                "  {:<10} steer {:+.3} toe {:+.3} camber {:+.3} caster {:.3} KPI {:.3} trail {:.1} (normal {:.1}) scrub {:.1} offset {:.1} hub trail {:.1}",
                 w.wheel,
                 w.steer_deg,
                 w.toe_deg,
@@ -984,7 +1358,8 @@ pub fn render_text(r: &KinematicsReport) -> String {
                 w.ground_trail_mm,
                 w.mechanical_trail_mm,
                 w.scrub_radius_mm,
-                w.kingpin_offset_mm
+                w.kingpin_offset_mm,
+                w.hub_trail_mm
             );
         }
         for rr in &s.rates {
@@ -996,10 +1371,24 @@ pub fn render_text(r: &KinematicsReport) -> String {
                 f(rr.bump_steer_deg_per_m),
                 f(rr.camber_gain_deg_per_m)
             );
+            if let Some(t) = rr.bump_toe_deg_per_mm {
+                let _ = write!(o, ", bump toe {t:+.5} °/mm (toe-in positive)");
+            }
+            if let (Some(a), Some(b)) = (rr.roll_steer_deg_per_deg, rr.roll_camber_deg_per_deg) {
+                let _ = write!(
+                    o,
+                    ", roll steer {a:+.4} °/°, roll camber {b:+.4} °/° (to the road)"
+                );
+            }
             if let Some(k) = rr.steer_ratio {
                 let _ = write!(
                     o,
-                    ", steer gain {k:.4} (wheel rad per rad of handlebar, or per m of rack)"
+                    ", steer gain {k:.4} ({})",
+                    if s.rack_steering {
+                        "wheel rad per m of rack"
+                    } else {
+                        "wheel rad per rad of handlebar"
+                    }
                 );
             }
             let _ = writeln!(o);
@@ -1027,8 +1416,63 @@ pub fn render_text(r: &KinematicsReport) -> String {
             }
             let _ = writeln!(o);
         }
-        if let Some(h) = s.roll_centre_height_mm {
-            let _ = writeln!(o, "  kinematic roll centre height {h:.1} mm");
+        for sv in &s.side_view {
+            let _ = write!(
+                o,
+                "  {:<10} side-view IC {}",
+                sv.wheel,
+                sv.ic_mm.map_or("at infinity".to_string(), |p| format!(
+                    "at x {:.1} z {:.1} mm (swing arm {:.1} mm)",
+                    p[0],
+                    p[1],
+                    sv.swing_arm_length_mm.unwrap_or(f64::NAN)
+                ))
+            );
+            if let Some(f) = sv.front_view_swing_arm_length_mm {
+                let _ = write!(o, ", front-view swing arm {f:.1} mm");
+            }
+            let _ = write!(o, ", anti angle {:+.2}°", sv.anti_angle_deg);
+            if let Some(a) = sv.anti_percent {
+                let _ = write!(
+                    o,
+                    ", {} {a:+.1} % (all braking on this axle)",
+                    if s.section == "front" {
+                        "anti-dive"
+                    } else {
+                        "anti-lift"
+                    }
+                );
+            }
+            let _ = writeln!(o);
+        }
+        if let Some(rc) = &s.roll_centres {
+            let p = |x: Option<[f64; 2]>| {
+                x.map_or("at infinity".to_string(), |p| {
+                    format!("at y {:.1} z {:.1} mm", p[0], p[1])
+                })
+            };
+            let range = |x: Option<[f64; 2]>| {
+                x.map_or("—".to_string(), |r| {
+                    format!("{:.1} … {:.1} mm", r[0], r[1])
+                })
+            };
+            if rc.geometric.design_mm.is_some() || rc.geometric.height_over_travel_mm.is_some() {
+                let _ = writeln!(
+                    o,
+                    "  geometric roll centre {} (height over ± stroke {}, over ± 5° roll {})",
+                    p(rc.geometric.design_mm),
+                    range(rc.geometric.height_over_travel_mm),
+                    range(rc.geometric.height_over_roll_mm)
+                );
+            }
+            let _ = writeln!(
+                o,
+                "  kinematic roll centre {} (height over ± stroke {}, over ± 5° roll {}, lateral {})",
+                p(rc.kinematic.design_mm),
+                range(rc.kinematic.height_over_travel_mm),
+                range(rc.kinematic.height_over_roll_mm),
+                range(rc.kinematic.y_over_roll_mm)
+            );
         }
         for v in &s.ratios {
             let _ = write!(
@@ -1038,6 +1482,10 @@ pub fn render_text(r: &KinematicsReport) -> String {
             );
             if let Some(f) = v.file_value {
                 let _ = write!(o, " (file: {f})");
+            }
+            let _ = write!(o, ", motion ratio {:.4}", v.motion_ratio);
+            if let Some(k) = v.wheel_rate_n_per_mm {
+                let _ = write!(o, ", wheel rate {k:.2} N/mm");
             }
             let _ = writeln!(o);
         }
@@ -1057,17 +1505,24 @@ pub fn render_text(r: &KinematicsReport) -> String {
             );
         }
         if let Some(k) = &s.lock {
+            let input = match (k.handlebar_deg, k.rack_mm) {
+                (_, Some(r)) => format!("rack {r:.1} mm"),
+                (Some(h), _) => format!("{h:.1}°"),
+                _ => String::new(),
+            };
             let _ = writeln!(
                 o,
-                "  full lock {:.1}°: inner {:.2}° outer {:.2}° (Ackermann {:.2}°, error {:+.2}°, {:.0} % simple / {:.0} % exact); turning radius {:.0} mm",
-                k.handlebar_deg,
+                "  full lock {}: inner {:.2}° outer {:.2}° (Ackermann {:.2}°, error {:+.2}°, {:.0} % simple / {:.0} % exact); turning radius: rear centre {:.0} mm, outer front contact {:.0} mm; kerb-to-kerb turning circle {:.0} mm",
+                input,
                 k.inner_deg,
                 k.outer_deg,
                 k.ideal_outer_deg,
                 k.error_deg,
                 k.percent_simple,
                 k.percent_exact,
-                k.turning_radius_mm
+                k.rear_centre_radius_mm,
+                k.outer_front_radius_mm,
+                k.kerb_to_kerb_diameter_mm
             );
         }
     }
@@ -1095,24 +1550,46 @@ pub enum SweepKind {
 /// One pose of a sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepRow {
-    /// Handlebar angle, deg.
-    pub handlebar_deg: f64,
+    /// Steering input in the unit of its joint: handlebar angle, deg, or
+    /// rack travel, mm (the CSV column is `handlebar_deg` or `rack_mm`).
+    pub steer_input: f64,
     /// Travel of each wheel, mm (NaN when not driven).
     pub travel_mm: Vec<f64>,
     /// Body tilt, deg (tilt sweeps).
     pub tilt_deg: f64,
     /// Wheel geometry (None when the pose failed).
     pub wheels: Option<Vec<WheelRow>>,
+    /// Per wheel: inclination to the road (deg, top outboard positive) and
+    /// the contact point on that road (y, z mm, body frame) — in tilt sweeps
+    /// the rolled road, otherwise the design road (the camber and contact).
+    pub road: Vec<[f64; 3]>,
     /// Spring and damper lengths, mm.
     pub element_lengths_mm: Vec<f64>,
+    /// Spring and damper velocity ratios along parallel travel of every
+    /// wheel of the section at this pose (NaN in tilt sweeps or when the
+    /// wheel travels are not all driven).
+    pub element_velocity_ratios: Vec<f64>,
     /// Newton iterations.
     pub iterations: usize,
     /// Closure residual.
     pub residual: f64,
     /// Why the pose failed.
     pub error: Option<String>,
+    /// Steer sweeps of two-wheel sections with the rear contact known:
+    /// ideal (Ackermann) outer steer, error (outer − ideal), deg, exact
+    /// Ackermann percentage, rear-centre turning radius (mm); None when
+    /// straight ahead or not applicable.
+    pub ackermann: Option<[f64; 4]>,
+    /// Steer sweeps: wheel lift of each wheel, mm — how far its contact
+    /// rose above the design road with the wheel centre held at its height
+    /// (the body is lifted by as much when the contact stays on the road).
+    pub wheel_lift_mm: Vec<f64>,
     /// Joint motion limits of the file exceeded at this pose.
     pub limit_violations: Vec<String>,
+    /// Wheels whose travel at this pose lies beyond the section's stroke
+    /// (tilt sweeps, where the travel follows from the road), or, for a
+    /// pose that failed, the reason it is taken to lie beyond the stroke.
+    pub beyond_stroke: Vec<String>,
 }
 
 struct Step {
@@ -1181,12 +1658,48 @@ pub fn limit_violations(s: &Section, l: &Linkage, pose: &Pose) -> Vec<String> {
 /// position with warm starts; the rows come back in ascending order of the
 /// swept input. A failed pose is recorded and the sweep goes on.
 pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> {
+    run_sweep_with(s, kind, &SweepRanges::default())
+}
+
+/// Sweep ranges from the command line (`--travel`, `--steer`, `--roll`);
+/// None: the defaults of each sweep kind.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SweepRanges {
+    /// Wheel travel START:STOP:STEP, m.
+    pub travel_m: Option<[f64; 3]>,
+    /// Steering input as typed: an angle range for a handlebar (deg), a
+    /// length range for a rack (m; `-30:30:0.5mm`), parsed per section by
+    /// [`crate::units`].
+    pub steer: Option<String>,
+    /// Body roll START:STOP:STEP, deg.
+    pub roll_deg: Option<[f64; 3]>,
+    /// The vehicle's rear contact (x, y), m: with it a steer sweep of a
+    /// two-wheel section reports the Ackermann figures at every pose.
+    pub rear_contact_m: Option<[f64; 2]>,
+}
+
+/// Most poses one sweep may ask for.
+pub const MAX_SWEEP_POSES: usize = 200_000;
+
+fn range_values(r: [f64; 3]) -> Vec<f64> {
+    let n = ((r[1] - r[0]) / r[2] + 1e-9).floor() as usize;
+    (0..=n).map(|i| r[0] + r[2] * i as f64).collect()
+}
+
+/// [`run_sweep`] over given ranges. The steering range is in the unit of the
+/// steering joint; the solve runs outwards from the value nearest the design
+/// position, starting from the design position.
+pub fn run_sweep_with(
+    s: &Section,
+    kind: SweepKind,
+    ranges: &SweepRanges,
+) -> Result<Vec<SweepRow>, String> {
     let st = setup(s)?;
     let l = &st.linkage;
     let names: Vec<String> = l.wheels.iter().map(|w| w.name.clone()).collect();
     let stroke = s.stroke_m.unwrap_or(0.03);
     let lock = s.steering.as_ref().map_or(0.0, steer_lock);
-    let rack = s.steering.as_ref().is_some_and(|x| x.rack_lock_m.is_some());
+    let rack = st.rack();
     let nw = names.len();
     let two = nw == 2
         && names
@@ -1197,19 +1710,57 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             .map(|i| max * (i as f64 - n as f64) / n as f64)
             .collect()
     };
+    let steer_range = match &ranges.steer {
+        None => None,
+        Some(t) if rack => Some(
+            crate::units::parse_length_range(t)
+                .map_err(|e| format!("[{}] --steer (rack travel): {e}", s.id.key()))?,
+        ),
+        Some(t) => Some(
+            crate::units::parse_angle_range(t)
+                .map(|r| r.map(f64::to_radians))
+                .map_err(|e| format!("[{}] --steer (handlebar angle): {e}", s.id.key()))?,
+        ),
+    };
+    let count = |r: [f64; 3]| ((r[1] - r[0]) / r[2]).floor() + 1.0;
+    for r in [ranges.travel_m, steer_range, ranges.roll_deg]
+        .into_iter()
+        .flatten()
+    {
+        if count(r) > MAX_SWEEP_POSES as f64 {
+            return Err(format!(
+                "[{}]: a sweep range of {} poses; at most {MAX_SWEEP_POSES}",
+                s.id.key(),
+                count(r)
+            ));
+        }
+    }
+    let travels = |n: usize| {
+        ranges
+            .travel_m
+            .map_or_else(|| line(n, stroke), range_values)
+    };
+    let steers = |n: usize| steer_range.map_or_else(|| line(n, lock), range_values);
+    let rolls = || {
+        ranges.roll_deg.map_or_else(
+            || line(20, 40f64.to_radians()),
+            |r| range_values(r).into_iter().map(f64::to_radians).collect(),
+        )
+    };
     let mut steps: Vec<Step> = Vec::new();
+    let (mut grid_shape, mut grid_mid) = ((0, 0), 0);
     match kind {
-        SweepKind::Travel => steps.extend(line(15, stroke).into_iter().map(|x| Step {
+        SweepKind::Travel => steps.extend(travels(15).into_iter().map(|x| Step {
             steer: 0.0,
             travel: vec![x; nw],
             tilt: None,
         })),
-        SweepKind::Opposite if two => steps.extend(line(15, stroke).into_iter().map(|x| Step {
+        SweepKind::Opposite if two => steps.extend(travels(15).into_iter().map(|x| Step {
             steer: 0.0,
             travel: vec![x, -x],
             tilt: None,
         })),
-        SweepKind::Single => steps.extend(line(15, stroke).into_iter().map(|x| {
+        SweepKind::Single => steps.extend(travels(15).into_iter().map(|x| {
             let mut t = vec![0.0; nw];
             if let Some(f) = t.first_mut() {
                 *f = x;
@@ -1220,21 +1771,30 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                 tilt: None,
             }
         })),
-        SweepKind::Steer if lock > 0.0 => steps.extend(line(20, lock).into_iter().map(|d| Step {
+        SweepKind::Steer if lock > 0.0 => steps.extend(steers(20).into_iter().map(|d| Step {
             steer: d,
             travel: vec![0.0; nw],
             tilt: None,
         })),
-        SweepKind::Tilt if two => {
-            steps.extend(line(20, 40f64.to_radians()).into_iter().map(|p| Step {
-                steer: 0.0,
-                travel: vec![f64::NAN; nw],
-                tilt: Some(p),
-            }))
-        }
+        SweepKind::Tilt if two => steps.extend(rolls().into_iter().map(|p| Step {
+            steer: 0.0,
+            travel: vec![f64::NAN; nw],
+            tilt: Some(p),
+        })),
         SweepKind::Grid if lock > 0.0 => {
-            for t in line(30, stroke) {
-                for d in line(20, lock) {
+            let (ts, ds) = (travels(30), steers(20));
+            if ts.len() * ds.len() > MAX_SWEEP_POSES {
+                return Err(format!(
+                    "[{}]: a grid of {} × {} poses; at most {MAX_SWEEP_POSES}",
+                    s.id.key(),
+                    ts.len(),
+                    ds.len()
+                ));
+            }
+            grid_shape = (ts.len(), ds.len());
+            grid_mid = nearest_zero(&ds);
+            for t in ts {
+                for &d in &ds {
                     steps.push(Step {
                         steer: d,
                         travel: vec![t; nw],
@@ -1251,17 +1811,39 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         }
     }
     // Solve outwards from the design position: indices of the centre, then each half.
+    // Each run starts at the design position (its input first, its result
+    // dropped), so that the first requested pose can be reached in
+    // subdivided steps when it lies far from the design position.
+    let design_step = Step {
+        steer: 0.0,
+        travel: vec![
+            if kind == SweepKind::Tilt {
+                f64::NAN
+            } else {
+                0.0
+            };
+            nw
+        ],
+        tilt: (kind == SweepKind::Tilt).then_some(0.0),
+    };
     let solve_order = |idx: Vec<usize>| -> Vec<(usize, Result<SolvedPose, String>)> {
-        let inputs: Vec<PoseInput> = idx
-            .iter()
-            .map(|i| step_input(&st, l, &names, &steps[*i]))
+        let inputs: Vec<PoseInput> = std::iter::once(&design_step)
+            .chain(idx.iter().map(|i| &steps[*i]))
+            .map(|x| step_input(&st, l, &names, x))
             .collect();
         let res = trike_kinematics::solve::sweep(l, &inputs, &SolverParams::default(), &|k| {
-            let st = &steps[idx[k]];
+            let st = if k == 0 {
+                &design_step
+            } else {
+                &steps[idx[k - 1]]
+            };
+            let tilt = st
+                .tilt
+                .map_or(String::new(), |p| format!(" tilt {:.1}°", p.to_degrees()));
             format!(
-                "{} handlebar {:.2}° travel {:?} mm",
+                "{} {}{tilt} travel {:?} mm",
                 s.id.key(),
-                st.steer.to_degrees(),
+                steer_label(rack, st.steer, 2),
                 st.travel
                     .iter()
                     .map(|t| (t * 1e4).round() / 10.0)
@@ -1269,23 +1851,38 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             )
         });
         idx.into_iter()
-            .zip(res.into_iter().map(|r| r.map_err(|e| e.to_string())))
+            .zip(
+                res.into_iter()
+                    .skip(1)
+                    .map(|r| r.map_err(|e| e.to_string())),
+            )
             .collect()
     };
     let mut solved: Vec<Option<Result<SolvedPose, String>>> = vec![None; steps.len()];
+    let mut solve_mid = 0;
     if kind == SweepKind::Grid {
         // Rows of steer sweeps; each row starts from the centre column outwards.
-        let (nt, ns) = (61, 41);
+        let (nt, ns) = grid_shape;
         for r in 0..nt {
             let base = r * ns;
-            let up: Vec<usize> = (20..ns).map(|c| base + c).collect();
-            let down: Vec<usize> = (0..=20).rev().map(|c| base + c).collect();
+            let up: Vec<usize> = (grid_mid..ns).map(|c| base + c).collect();
+            let down: Vec<usize> = (0..=grid_mid).rev().map(|c| base + c).collect();
             for (i, res) in solve_order(up).into_iter().chain(solve_order(down)) {
                 solved[i] = Some(res);
             }
         }
     } else {
-        let mid = steps.len() / 2;
+        let swept: Vec<f64> = steps
+            .iter()
+            .map(|x| match kind {
+                SweepKind::Steer => x.steer,
+                SweepKind::Tilt => x.tilt.unwrap_or(0.0),
+                SweepKind::Single => x.travel.first().copied().unwrap_or(0.0),
+                _ => x.travel.first().copied().unwrap_or(0.0),
+            })
+            .collect();
+        let mid = nearest_zero(&swept);
+        solve_mid = mid;
         let up: Vec<usize> = (mid..steps.len()).collect();
         let down: Vec<usize> = (0..=mid).rev().collect();
         for (i, res) in solve_order(up).into_iter().chain(solve_order(down)) {
@@ -1299,24 +1896,35 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
         .chain(s.dampers.iter().map(|x| x.name.clone()))
         .map(|n| (format!("{n}.from"), format!("{n}.to")))
         .collect();
-    let rows = steps
+    // Velocity ratios along parallel travel of every wheel.
+    let two_or_all_travel = !names.is_empty()
+        && names
+            .iter()
+            .all(|n| st.roles.contains(&Role::Travel(n.clone())));
+    let travel_w: Vec<f64> = st
+        .roles
+        .iter()
+        .map(|r| f64::from(u8::from(matches!(r, Role::Travel(_)))))
+        .collect();
+    let mut rows: Vec<SweepRow> = steps
         .iter()
         .zip(solved)
         .map(|(stp, res)| {
             let mut row = SweepRow {
-                handlebar_deg: if rack {
-                    stp.steer * 1e3
-                } else {
-                    stp.steer.to_degrees()
-                },
+                steer_input: steer_report_value(rack, stp.steer),
                 travel_mm: stp.travel.iter().map(|t| t * 1e3).collect(),
                 tilt_deg: stp.tilt.map_or(0.0, f64::to_degrees),
                 wheels: None,
+                road: Vec::new(),
                 element_lengths_mm: Vec::new(),
+                element_velocity_ratios: Vec::new(),
                 iterations: 0,
                 residual: f64::NAN,
                 error: None,
+                ackermann: None,
+                wheel_lift_mm: Vec::new(),
                 limit_violations: Vec::new(),
+                beyond_stroke: Vec::new(),
             };
             match res {
                 Some(Ok(sol)) => {
@@ -1337,9 +1945,75 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
                             Some(metrics::point_distance(&sol.pose, (a.0, &a.1), (b.0, &b.1)) * 1e3)
                         })
                         .collect();
+                    let phi = stp.tilt.unwrap_or(0.0);
+                    let n = nalgebra::Vector3::new(0.0, phi.sin(), phi.cos());
+                    row.road = (0..nw)
+                        .map(|i| {
+                            let (c, inc) = metrics::wheel_on_road(l, &sol.pose, WheelId(i), &n);
+                            [inc.to_degrees(), c.y * 1e3, c.z * 1e3]
+                        })
+                        .collect();
+                    let inp = step_input(&st, l, &names, stp);
+                    let dq = if stp.tilt.is_none() && two_or_all_travel {
+                        tangent(l, &inp, &sol.pose, &travel_w)
+                    } else {
+                        None
+                    };
+                    row.element_velocity_ratios = elements
+                        .iter()
+                        .map(|(a, b)| {
+                            let (Some(a), Some(b), Some(dq)) = (marker(l, a), marker(l, b), &dq)
+                            else {
+                                return f64::NAN;
+                            };
+                            let dl = derivative_along(&sol.pose, dq, &|q| {
+                                metrics::point_distance(q, (a.0, &a.1), (b.0, &b.1))
+                            });
+                            -1.0 / dl
+                        })
+                        .collect();
+                    if kind == SweepKind::Steer {
+                        let g: Vec<metrics::WheelGeometry> = (0..nw)
+                            .map(|i| metrics::wheel_geometry(l, &sol.pose, WheelId(i)))
+                            .collect();
+                        row.wheel_lift_mm = g.iter().map(|x| x.contact_m.z * 1e3).collect();
+                        if let ([a, b], Some(rc)) = (g.as_slice(), ranges.rear_contact_m) {
+                            let (left, right) = if a.center_m.y > b.center_m.y {
+                                (a, b)
+                            } else {
+                                (b, a)
+                            };
+                            row.ackermann = metrics::ackermann(
+                                left,
+                                right,
+                                nalgebra::Vector2::new(rc[0], rc[1]),
+                            )
+                            .map(|k| {
+                                [
+                                    k.ideal_outer_rad.to_degrees(),
+                                    k.error_rad.to_degrees(),
+                                    k.percent_exact,
+                                    k.rear_centre_radius_m * 1e3,
+                                ]
+                            });
+                        }
+                    }
                     row.iterations = sol.iterations;
                     row.residual = sol.max_residual;
                     row.limit_violations = limit_violations(s, l, &sol.pose);
+                    if stp.tilt.is_some() {
+                        for (i, w) in l.wheels.iter().enumerate() {
+                            let t = sol.pose.body(w.body).point(&w.center).z - w.center.z;
+                            if t.abs() > stroke + 1e-12 {
+                                row.beyond_stroke.push(format!(
+                                    "{} travel {:+.1} mm beyond the ± {:.1} mm stroke",
+                                    names[i],
+                                    t * 1e3,
+                                    stroke * 1e3
+                                ));
+                            }
+                        }
+                    }
                 }
                 Some(Err(e)) => row.error = Some(e),
                 None => row.error = Some("not solved".into()),
@@ -1347,7 +2021,38 @@ pub fn run_sweep(s: &Section, kind: SweepKind) -> Result<Vec<SweepRow>, String> 
             row
         })
         .collect();
+    // A failed pose outwards of a solved one already beyond the stroke lies
+    // beyond the stroke too: the mechanism is asked for more than it has.
+    if kind != SweepKind::Grid && !rows.is_empty() {
+        let mid = solve_mid;
+        let halves: [Vec<usize>; 2] = [(mid..rows.len()).collect(), (0..=mid).rev().collect()];
+        for half in halves {
+            let mut past: Option<String> = None;
+            for i in half {
+                let r = &mut rows[i];
+                if r.wheels.is_some() {
+                    if past.is_none() && !r.beyond_stroke.is_empty() {
+                        past = Some(r.beyond_stroke.join("; "));
+                    }
+                } else if let Some(p) = &past {
+                    r.beyond_stroke
+                        .push(format!("past a pose beyond the stroke ({p})"));
+                }
+            }
+        }
+    }
     Ok(rows)
+}
+
+/// Index of the value nearest zero (the design position), the first of equals.
+fn nearest_zero(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if x.abs() < v[best].abs() {
+            best = i;
+        }
+    }
+    best
 }
 
 /// CSV of a sweep: one line per pose; columns documented in docs/schema.md
@@ -1372,12 +2077,18 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             "kpi_deg",
             "ground_trail_mm",
             "scrub_mm",
+            "mechanical_trail_mm",
+            "kingpin_offset_mm",
+            "hub_trail_mm",
             "center_x_mm",
             "center_y_mm",
             "center_z_mm",
             "contact_x_mm",
             "contact_y_mm",
             "contact_z_mm",
+            "road_inclination_deg",
+            "road_contact_y_mm",
+            "road_contact_z_mm",
         ] {
             let _ = write!(o, ",{w}_{c}");
         }
@@ -1390,16 +2101,34 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
     {
         let _ = write!(o, ",{e}_length_mm");
     }
-    o.push_str(",iterations,residual,error,limits\n");
-    for r in rows {
-        let _ = write!(o, "{:.6}", r.handlebar_deg);
-        for t in &r.travel_mm {
-            let _ = write!(o, ",{t:.6}");
+    for e in s
+        .springs
+        .iter()
+        .map(|x| &x.name)
+        .chain(s.dampers.iter().map(|x| &x.name))
+    {
+        let _ = write!(o, ",{e}_velocity_ratio");
+    }
+    let steer_cols = rows.iter().any(|r| !r.wheel_lift_mm.is_empty());
+    if steer_cols {
+        o.push_str(
+            ",ideal_outer_deg,ackermann_error_deg,ackermann_percent_exact,rear_centre_radius_mm",
+        );
+        for w in &wheels {
+            let _ = write!(o, ",{w}_lift_mm");
         }
-        let _ = write!(o, ",{:.6}", r.tilt_deg);
+    }
+    o.push_str(",iterations,residual,error,limits,beyond_stroke\n");
+    for r in rows {
+        let _ = write!(o, "{}", r.steer_input);
+        for t in &r.travel_mm {
+            let _ = write!(o, ",{t}");
+        }
+        let _ = write!(o, ",{}", r.tilt_deg);
         match &r.wheels {
             Some(ws) => {
-                for w in ws {
+                for (k, w) in ws.iter().enumerate() {
+                    let road = r.road.get(k).copied().unwrap_or([f64::NAN; 3]);
                     for v in [
                         w.steer_deg,
                         w.toe_deg,
@@ -1408,29 +2137,60 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
                         w.kpi_deg,
                         w.ground_trail_mm,
                         w.scrub_radius_mm,
+                        w.mechanical_trail_mm,
+                        w.kingpin_offset_mm,
+                        w.hub_trail_mm,
                         w.center_mm[0],
                         w.center_mm[1],
                         w.center_mm[2],
                         w.contact_mm[0],
                         w.contact_mm[1],
                         w.contact_mm[2],
+                        road[0],
+                        road[1],
+                        road[2],
                     ] {
-                        let _ = write!(o, ",{v:.6}");
+                        let _ = write!(o, ",{v}");
                     }
                 }
             }
             None => {
-                for _ in 0..13 * wheels.len() {
+                for _ in 0..19 * wheels.len() {
                     o.push(',');
                 }
             }
         }
         for v in &r.element_lengths_mm {
-            let _ = write!(o, ",{v:.6}");
+            let _ = write!(o, ",{v}");
+        }
+        for v in &r.element_velocity_ratios {
+            if v.is_finite() {
+                let _ = write!(o, ",{v}");
+            } else {
+                o.push(',');
+            }
         }
         if r.wheels.is_none() {
-            for _ in 0..(s.springs.len() + s.dampers.len()) {
+            for _ in 0..2 * (s.springs.len() + s.dampers.len()) {
                 o.push(',');
+            }
+        }
+        if steer_cols {
+            match r.ackermann {
+                Some(a) => {
+                    for v in a {
+                        let _ = write!(o, ",{v}");
+                    }
+                }
+                None => o.push_str(",,,,"),
+            }
+            for k in 0..wheels.len() {
+                match r.wheel_lift_mm.get(k) {
+                    Some(v) => {
+                        let _ = write!(o, ",{v}");
+                    }
+                    None => o.push(','),
+                }
             }
         }
         let err = r
@@ -1439,7 +2199,12 @@ pub fn sweep_csv(s: &Section, rows: &[SweepRow]) -> String {
             .unwrap_or("")
             .replace([',', '\n', '"'], " ");
         let lim = r.limit_violations.join("; ").replace([',', '\n', '"'], " ");
-        let _ = writeln!(o, ",{},{:.3e},{err},{lim}", r.iterations, r.residual);
+        let beyond = r.beyond_stroke.join("; ").replace([',', '\n', '"'], " ");
+        let _ = writeln!(
+            o,
+            ",{},{:.3e},{err},{lim},{beyond}",
+            r.iterations, r.residual
+        );
     }
     o
 }
@@ -1508,10 +2273,23 @@ fn design_input(l: &Linkage, s: &Section, roles: &[Role]) -> Option<PoseInput> {
     let mut drivers = Vec::new();
     for r in roles {
         drivers.push(match r {
-            Role::Steer => Driver::JointAngle {
-                joint: l.joint(&s.steering.as_ref()?.joint)?,
-                angle_rad: 0.0,
-            },
+            Role::Steer => {
+                let joint = l.joint(&s.steering.as_ref()?.joint)?;
+                // The driver follows the joint kind: a rack's travel, a
+                // handlebar's angle (an angle driver on a prismatic joint
+                // left the rack free: "singular Jacobian", issue 17).
+                if l.joints[joint.0].kind == JointKind::Prismatic {
+                    Driver::JointSlide {
+                        joint,
+                        travel_m: 0.0,
+                    }
+                } else {
+                    Driver::JointAngle {
+                        joint,
+                        angle_rad: 0.0,
+                    }
+                }
+            }
             Role::Travel(w) => {
                 let wh = &l.wheels[l.wheel(w)?.0];
                 Driver::PointHeight {
@@ -1603,12 +2381,28 @@ pub fn sensitivity(s: &Section) -> Result<SensitivityReport, String> {
         }));
     }
     if let Some(k) = roles.iter().position(|r| *r == Role::Steer) {
-        names.push(format!("{wname}.steer_ratio"));
+        // Wheel rad per rad of handlebar, or per m of rack travel.
+        names.push(if st.rack() {
+            format!("{wname}.steer_ratio_rad_per_m")
+        } else {
+            format!("{wname}.steer_ratio")
+        });
         fns.push(Box::new(move |l: &Linkage, inp: &PoseInput, p: &Pose| {
             let mut w = vec![0.0; inp.drivers.len()];
             w[k] = 1.0;
             tangent(l, inp, p, &w).map_or(f64::NAN, |dq| {
                 derivative_along(p, &dq, &|q| metrics::wheel_geometry(l, q, w0).steer_rad)
+            })
+        }));
+    }
+    if let Some(k) = roles.iter().position(|r| *r == Role::Travel(wname.clone())) {
+        names.push(format!("{wname}.camber_gain_deg_per_m"));
+        fns.push(Box::new(move |l: &Linkage, inp: &PoseInput, p: &Pose| {
+            let mut w = vec![0.0; inp.drivers.len()];
+            w[k] = 1.0;
+            tangent(l, inp, p, &w).map_or(f64::NAN, |dq| {
+                derivative_along(p, &dq, &|q| metrics::wheel_geometry(l, q, w0).camber_rad)
+                    .to_degrees()
             })
         }));
     }
@@ -1755,7 +2549,7 @@ pub fn sweep_plots(
             ),
         ],
         SweepKind::Steer => {
-            let mut series = per_wheel(&|r, _| r.handlebar_deg, &|w| w.steer_deg);
+            let mut series = per_wheel(&|r, _| r.steer_input, &|w| w.steer_deg);
             if names.len() == 2 {
                 // Ideal outer angle for the inner wheel's angle: cot δo − cot δi = t/L.
                 let ideal: Vec<(f64, f64)> = rows
@@ -1766,17 +2560,17 @@ pub fn sweep_plots(
                         let wb =
                             0.5 * (l.contact_mm[0] + rr.contact_mm[0]) - rear_contact_x_m * 1e3;
                         let track = (l.contact_mm[1] - rr.contact_mm[1]).abs();
-                        let inner = if r.handlebar_deg >= 0.0 {
+                        let inner = if r.steer_input >= 0.0 {
                             l.steer_deg
                         } else {
                             rr.steer_deg
                         };
                         if inner.abs() < 1e-6 {
-                            return Some((r.handlebar_deg, 0.0));
+                            return Some((r.steer_input, 0.0));
                         }
                         let di = inner.abs().to_radians();
                         let o = (1.0 / (1.0 / di.tan() + track / wb)).atan().to_degrees();
-                        Some((r.handlebar_deg, o * inner.signum()))
+                        Some((r.steer_input, o * inner.signum()))
                     })
                     .collect();
                 series.push(Series {
@@ -1785,11 +2579,20 @@ pub fn sweep_plots(
                     dashed: true,
                 });
             }
+            let rack = s.steering.as_ref().is_some_and(|x| x.rack_lock_m.is_some());
             vec![(
                 "steer".to_string(),
                 line_plot(
-                    &format!("[{}] wheel steer vs handlebar", s.id.key()),
-                    "handlebar angle [deg]",
+                    &format!(
+                        "[{}] wheel steer vs {}",
+                        s.id.key(),
+                        if rack { "rack travel" } else { "handlebar" }
+                    ),
+                    if rack {
+                        "rack travel [mm]"
+                    } else {
+                        "handlebar angle [deg]"
+                    },
                     "wheel steer [deg]",
                     &series,
                 ),
@@ -1817,8 +2620,13 @@ pub struct ClearanceRow {
     pub min_required_mm: f64,
     /// Smallest separation found, mm (None when it could not be computed).
     pub min_found_mm: Option<f64>,
-    /// Where: handlebar angle (deg) and wheel travel (mm) of that pose.
-    pub at_handlebar_deg: f64,
+    /// Where: handlebar angle (deg) of that pose (handlebar steering; 0
+    /// without steering; absent for a rack).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_handlebar_deg: Option<f64>,
+    /// Where: rack travel (mm) of that pose (rack steering only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_rack_mm: Option<f64>,
     /// Wheel travel of that pose, mm (all wheels of the section together).
     pub at_travel_mm: f64,
     /// Poses examined.
@@ -1880,7 +2688,8 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
             parts: c.parts.clone(),
             min_required_mm: c.min_m * 1e3,
             min_found_mm: None,
-            at_handlebar_deg: 0.0,
+            at_handlebar_deg: Some(0.0),
+            at_rack_mm: None,
             at_travel_mm: 0.0,
             poses: 0,
             verdict: String::new(),
@@ -1905,7 +2714,7 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
             crate::spec::SectionId::Front => &v.front,
             crate::spec::SectionId::Rear => &v.rear,
         };
-        let result = (|| -> Result<(f64, f64, f64, usize), String> {
+        let result = (|| -> Result<(f64, f64, f64, usize, bool), String> {
             let st = setup(s)?;
             let l = &st.linkage;
             let (a, b) = (collider(v, l, &c.parts[0])?, collider(v, l, &c.parts[1])?);
@@ -1971,12 +2780,13 @@ pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
                     }
                 }
             }
-            Ok((best.0, best.1, best.2, n))
+            Ok((best.0, best.1, best.2, n, st.rack()))
         })();
         match result {
-            Ok((d, h, t, n)) if n > 0 => {
+            Ok((d, h, t, n, rack)) if n > 0 => {
                 row.min_found_mm = Some(d * 1e3);
-                row.at_handlebar_deg = h.to_degrees();
+                row.at_handlebar_deg = (!rack).then(|| h.to_degrees());
+                row.at_rack_mm = rack.then_some(h * 1e3);
                 row.at_travel_mm = t * 1e3;
                 row.poses = n;
                 row.verdict = if d <= 0.0 {
