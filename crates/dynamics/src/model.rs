@@ -593,17 +593,7 @@ impl Model {
             if !ok {
                 return Err(DynamicsError::BadCoordinate(name.clone()));
             }
-            drivers.push(if slide {
-                Driver::JointSlide {
-                    joint: j,
-                    travel_m: 0.0,
-                }
-            } else {
-                Driver::JointAngle {
-                    joint: j,
-                    angle_rad: 0.0,
-                }
-            });
+            drivers.push(Driver::at_design(j, slide));
         }
         let unknowns = linkage.unknown_count();
         let equations = linkage.constraint_count() + drivers.len();

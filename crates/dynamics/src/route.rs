@@ -24,12 +24,32 @@
 
 use crate::DynamicsError;
 use crate::control::{Controller, SpeedHold};
-use crate::model::{Coord, Model};
+use crate::model::{Coord, Model, ModelSpec};
 use crate::path::{Path, Segment};
 use crate::rider::{PreviewRider, Rider, Schedule};
 use crate::sim::{Outcome, Profile, Simulation, State, Stats, run_controlled};
 use crate::trim::{acceleration_index, roll_index, steering_ratio};
 use std::f64::consts::PI;
+
+/// The vehicle width b of a model spec, from which the ISO lanes are
+/// sized: the wheels' lateral extent (centre ± crown radius), at least
+/// [`MIN_WIDTH_M`] (a rider's shoulders), m.
+pub fn vehicle_width_m(spec: &ModelSpec) -> f64 {
+    let (lo, hi) = spec
+        .linkage
+        .wheels
+        .iter()
+        .fold((0.0f64, 0.0f64), |(lo, hi), w| {
+            (
+                lo.min(w.center.y - w.crown_radius_m),
+                hi.max(w.center.y + w.crown_radius_m),
+            )
+        });
+    (hi - lo).max(MIN_WIDTH_M)
+}
+
+/// Smallest vehicle width used for lanes, m.
+pub const MIN_WIDTH_M: f64 = 0.6;
 
 /// A lane (or gate) the vehicle must stay inside: between `from_m` and
 /// `to_m` of global x, the band `centre_y_m ± width_m/2`.

@@ -415,45 +415,55 @@ pub fn carrier_instant_centre(
     carrier: BodyId,
 ) -> Option<(FrontViewPoint, [ArmLine; 2])> {
     let plane_x = front_view_plane_x(l, pose, carrier);
-    let mut lines = Vec::new();
-    for j in l
+    let [a, b] = carrier_arms(l, pose, carrier)?;
+    let la = front_view_arm_line(&a.pivot, &a.axis, &a.ball, plane_x)?;
+    let lb = front_view_arm_line(&b.pivot, &b.axis, &b.ball, plane_x)?;
+    Some((intersect(la.0, la.1, lb.0, lb.1), [la, lb]))
+}
+
+/// One control arm of a wheel carrier, posed: a point of its revolute
+/// pivot and the pivot's axis, and its ball joint on the carrier.
+#[derive(Debug, Clone, Copy)]
+struct Arm {
+    pivot: Point3<f64>,
+    axis: Vector3<f64>,
+    ball: Point3<f64>,
+}
+
+/// The two control arms of `carrier`: the links on its spherical joints
+/// that turn on a revolute pivot. A tie rod on a revolute joint looks like
+/// an arm too, so when there are more than two the arms are the two
+/// pivoted on the ground body. `None` unless exactly two remain.
+fn carrier_arms(l: &Linkage, pose: &Pose, carrier: BodyId) -> Option<[Arm; 2]> {
+    let other = |bodies: [BodyId; 2], b: BodyId| if bodies[0] == b { bodies[1] } else { bodies[0] };
+    let mut arms: Vec<(BodyId, Arm)> = l
         .joints
         .iter()
         .filter(|j| j.kind == JointKind::Spherical && j.bodies.contains(&carrier))
-    {
-        let arm = if j.bodies[0] == carrier {
-            j.bodies[1]
-        } else {
-            j.bodies[0]
-        };
-        let Some(pivot) = l
-            .joints
-            .iter()
-            .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))
-        else {
-            continue;
-        };
-        let pb = if pivot.bodies[0] == arm {
-            pivot.bodies[1]
-        } else {
-            pivot.bodies[0]
-        };
-        let at = pose.body(pb).point(&pivot.at);
-        let axis = pose.body(pb).dir(&pivot.axis);
-        let ball = pose.body(carrier).point(&j.at);
-        lines.push((pb, front_view_arm_line(&at, &axis, &ball, plane_x)?));
+        .filter_map(|j| {
+            let arm = other(j.bodies, carrier);
+            let pivot = l
+                .joints
+                .iter()
+                .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))?;
+            let pb = other(pivot.bodies, arm);
+            Some((
+                pb,
+                Arm {
+                    pivot: pose.body(pb).point(&pivot.at),
+                    axis: pose.body(pb).dir(&pivot.axis),
+                    ball: pose.body(carrier).point(&j.at),
+                },
+            ))
+        })
+        .collect();
+    if arms.len() > 2 {
+        arms.retain(|(pb, _)| pb.0 == 0);
     }
-    // A tie rod on a revolute joint also looks like an arm: when there are
-    // more than two, the control arms are the two pivoted on the ground body.
-    if lines.len() > 2 {
-        lines.retain(|(pb, _)| pb.0 == 0);
+    match arms.as_slice() {
+        [(_, a), (_, b)] => Some([*a, *b]),
+        _ => None,
     }
-    if lines.len() != 2 {
-        return None;
-    }
-    let lines: Vec<ArmLine> = lines.into_iter().map(|(_, l)| l).collect();
-    let ic = intersect(lines[0].0, lines[0].1, lines[1].0, lines[1].1);
-    Some((ic, [lines[0], lines[1]]))
 }
 
 /// Side-view (x–z) instant centre of a wheel carrier in the longitudinal
@@ -485,51 +495,21 @@ pub fn side_view_instant_centre(
         }
         return None;
     }
-    let mut lines = Vec::new();
-    for j in l
-        .joints
-        .iter()
-        .filter(|j| j.kind == JointKind::Spherical && j.bodies.contains(&carrier))
-    {
-        let arm = if j.bodies[0] == carrier {
-            j.bodies[1]
-        } else {
-            j.bodies[0]
-        };
-        let Some(pivot) = l
-            .joints
-            .iter()
-            .find(|r| r.kind == JointKind::Revolute && r.bodies.contains(&arm))
-        else {
-            continue;
-        };
-        let pb = if pivot.bodies[0] == arm {
-            pivot.bodies[1]
-        } else {
-            pivot.bodies[0]
-        };
-        let at = pose.body(pb).point(&pivot.at);
-        let axis = pose.body(pb).dir(&pivot.axis);
-        let ball = pose.body(carrier).point(&j.at);
-        // The arm plane n · X = n · p, traced in y = y_wc: n_x x + n_z z = c.
-        let n = axis.cross(&(ball - at));
+    // The arm plane n · X = n · p, traced in y = y_wc: n_x x + n_z z = c.
+    let trace = |a: &Arm| {
+        let n = a.axis.cross(&(a.ball - a.pivot));
         let nxz = Vector2::new(n.x, n.z);
         if nxz.norm() <= 1e-9 * n.norm() || n.norm() == 0.0 {
-            continue;
+            return None;
         }
-        let c = n.dot(&at.coords) - n.y * wc.y;
-        let b = xz(&ball);
+        let c = n.dot(&a.pivot.coords) - n.y * wc.y;
+        let b = xz(&a.ball);
         let q = b + nxz * ((c - nxz.dot(&b)) / nxz.norm_squared());
-        let d = Vector2::new(-nxz.y, nxz.x);
-        lines.push((pb, (q, q + d)));
-    }
-    if lines.len() > 2 {
-        lines.retain(|(pb, _)| pb.0 == 0);
-    }
-    match lines.as_slice() {
-        [(_, a), (_, b)] => Some(intersect(a.0, a.1, b.0, b.1)),
-        _ => None,
-    }
+        Some((q, q + Vector2::new(-nxz.y, nxz.x)))
+    };
+    let [a, b] = carrier_arms(l, pose, carrier)?;
+    let (ta, tb) = (trace(&a)?, trace(&b)?);
+    Some(intersect(ta.0, ta.1, tb.0, tb.1))
 }
 
 /// How far a tie rod's front-view line is from passing through the

@@ -113,6 +113,30 @@ pub enum Driver {
     },
 }
 
+impl Driver {
+    /// The driver of `joint` at its design position: its slide (travel
+    /// 0) when `slide`, else its angle (0 rad).
+    pub fn at_design(joint: JointId, slide: bool) -> Driver {
+        if slide {
+            Driver::JointSlide {
+                joint,
+                travel_m: 0.0,
+            }
+        } else {
+            Driver::JointAngle {
+                joint,
+                angle_rad: 0.0,
+            }
+        }
+    }
+
+    /// [`Driver::at_design`] with the kind the joint asks for: a slide for
+    /// a prismatic joint, an angle for any other.
+    pub fn design_of(l: &Linkage, joint: JointId) -> Driver {
+        Driver::at_design(joint, l.joints[joint.0].kind == JointKind::Prismatic)
+    }
+}
+
 /// What to solve for.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PoseInput {

@@ -660,34 +660,35 @@ fn eigen_on_tires(l: &Loaded, r: &SpeedRange, frf: Option<&SpeedRange>) -> Resul
         }
         rate_coords = ss.rate_coords.clone();
     }
-    let crossings = if speeds.len() > 1 {
-        let probe = |v: f64| trike_dynamics::linear::state_space(m, &q_eq, v, None)?.eigenvalues();
-        trike_dynamics::linear::crossings_of(
+    let (crossings, weave_crossings) = if speeds.len() > 1 {
+        // Both scans ask for the eigenvalues at the same speeds (and some
+        // of the same bisection points): each speed is linearised once.
+        let seen = std::cell::RefCell::new(std::collections::HashMap::new());
+        let probe = |v: f64| {
+            if let Some(e) = seen.borrow().get(&v.to_bits()) {
+                return Ok(Vec::clone(e));
+            }
+            let e = trike_dynamics::linear::state_space(m, &q_eq, v, None)?.eigenvalues()?;
+            seen.borrow_mut().insert(v.to_bits(), e.clone());
+            Ok(e)
+        };
+        let (lo, hi, n) = (r.start, speeds[speeds.len() - 1], speeds.len() - 1);
+        let all = trike_dynamics::linear::crossings_of(&probe, lo, hi, n, 0.0, 1e-6);
+        let weave = trike_dynamics::linear::crossings_below(
             &probe,
-            r.start,
-            speeds[speeds.len() - 1],
-            speeds.len() - 1,
-            0.0,
-            1e-6,
-        )
-        .map_err(|e| e.to_string())?
-    } else {
-        Vec::new()
-    };
-    let weave_crossings = if speeds.len() > 1 {
-        let probe = |v: f64| trike_dynamics::linear::state_space(m, &q_eq, v, None)?.eigenvalues();
-        trike_dynamics::linear::crossings_below(
-            &probe,
-            r.start,
-            speeds[speeds.len() - 1],
-            speeds.len() - 1,
+            lo,
+            hi,
+            n,
             0.0,
             1e-6,
             trike_dynamics::linear::WOBBLE_MIN_HZ,
+        );
+        (
+            all.map_err(|e| e.to_string())?,
+            weave.map_err(|e| e.to_string())?,
         )
-        .map_err(|e| e.to_string())?
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     let coords = rate_coords.iter().map(|&c| rate_name(&l.spec, c)).collect();
     let sink_mm = -q_eq[Coord::Z as usize] * 1e3;

@@ -113,20 +113,8 @@ pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
             _ => {}
         }
     }
-    let driver = |k: usize, slide: bool| {
-        let joint = trike_kinematics::linkage::JointId(k);
-        if slide {
-            Driver::JointSlide {
-                joint,
-                travel_m: 0.0,
-            }
-        } else {
-            Driver::JointAngle {
-                joint,
-                angle_rad: 0.0,
-            }
-        }
-    };
+    let driver =
+        |k: usize, slide: bool| Driver::at_design(trike_kinematics::linkage::JointId(k), slide);
     let rank = |d: &[Driver]| driven_rank(&lk, d, &design).map_err(|e| e.to_string());
     let base = rank(&[])?;
     let mut drivers: Vec<Driver> = Vec::new();

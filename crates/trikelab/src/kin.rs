@@ -120,18 +120,7 @@ pub fn setup(s: &Section) -> Result<Setup, String> {
     if let Some(st) = &s.steering
         && let Some(j) = linkage.joint(&st.joint)
     {
-        let d = if linkage.joints[j.0].kind == JointKind::Prismatic {
-            Driver::JointSlide {
-                joint: j,
-                travel_m: 0.0,
-            }
-        } else {
-            Driver::JointAngle {
-                joint: j,
-                angle_rad: 0.0,
-            }
-        };
-        candidates.push((Role::Steer, d));
+        candidates.push((Role::Steer, Driver::design_of(&linkage, j)));
     }
     for (i, w) in linkage.wheels.iter().enumerate() {
         if w.body.0 != 0 {
@@ -259,19 +248,7 @@ pub fn mobility_check(s: &Section) -> Vec<MobilityProblem> {
             _ => false,
         }
     };
-    let angle_or_slide = |j: trike_kinematics::linkage::JointId| {
-        if linkage.joints[j.0].kind == JointKind::Prismatic {
-            Driver::JointSlide {
-                joint: j,
-                travel_m: 0.0,
-            }
-        } else {
-            Driver::JointAngle {
-                joint: j,
-                angle_rad: 0.0,
-            }
-        }
-    };
+    let angle_or_slide = |j| Driver::design_of(&linkage, j);
     if let Some(st) = &s.steering
         && let Some(j) = linkage.joint(&st.joint)
         && !try_add(angle_or_slide(j), &mut drivers)
@@ -2278,17 +2255,7 @@ fn design_input(l: &Linkage, s: &Section, roles: &[Role]) -> Option<PoseInput> {
                 // The driver follows the joint kind: a rack's travel, a
                 // handlebar's angle (an angle driver on a prismatic joint
                 // left the rack free: "singular Jacobian", issue 17).
-                if l.joints[joint.0].kind == JointKind::Prismatic {
-                    Driver::JointSlide {
-                        joint,
-                        travel_m: 0.0,
-                    }
-                } else {
-                    Driver::JointAngle {
-                        joint,
-                        angle_rad: 0.0,
-                    }
-                }
+                Driver::design_of(l, joint)
             }
             Role::Travel(w) => {
                 let wh = &l.wheels[l.wheel(w)?.0];

@@ -169,24 +169,7 @@ pub fn read_route(file: &Path) -> Result<RouteFile, String> {
     parse_toml_file(file).map(|(r, _)| r)
 }
 
-/// The vehicle width b of a model spec: the wheels' lateral extent (centre
-/// ± crown radius), at least [`MIN_WIDTH_M`] (a rider's shoulders), m.
-pub fn vehicle_width_m(spec: &ModelSpec) -> f64 {
-    let (lo, hi) = spec
-        .linkage
-        .wheels
-        .iter()
-        .fold((0.0f64, 0.0f64), |(lo, hi), w| {
-            (
-                lo.min(w.center.y - w.crown_radius_m),
-                hi.max(w.center.y + w.crown_radius_m),
-            )
-        });
-    (hi - lo).max(MIN_WIDTH_M)
-}
-
-/// Smallest vehicle width used for lanes, m.
-pub const MIN_WIDTH_M: f64 = 0.6;
+pub use trike_dynamics::route::{MIN_WIDTH_M, vehicle_width_m};
 
 /// Lowers a route file for a vehicle of width `width_m` (the file's
 /// `vehicle_width_m` wins).

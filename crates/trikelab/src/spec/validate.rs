@@ -205,6 +205,39 @@ impl Validator<'_, '_> {
         self.push(kind, path, message.into(), None, false);
     }
 
+    /// The joint `name` of a section's `joints` for an entry at `p` of
+    /// `what` (`limits`, `bushings`), which apply to revolute and prismatic
+    /// joints only; `None` (the problem recorded) for an unknown joint or
+    /// another kind.
+    fn revolute_or_prismatic<'j>(
+        &mut self,
+        joints: &'j [Joint],
+        name: &str,
+        p: &KeyPath,
+        what: &str,
+    ) -> Option<&'j Joint> {
+        let Some(j) = joints.iter().find(|j| j.name == name) else {
+            self.err(
+                ProblemKind::Reference,
+                p.key("joint"),
+                format!("unknown joint `{name}`"),
+            );
+            return None;
+        };
+        if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic) {
+            return Some(j);
+        }
+        self.err(
+            ProblemKind::Value,
+            p.key("joint"),
+            format!(
+                "{what} apply to revolute and prismatic joints; `{}` is {}",
+                j.name, j.kind
+            ),
+        );
+        None
+    }
+
     fn err_hint(
         &mut self,
         kind: ProblemKind,
@@ -1233,28 +1266,13 @@ impl Validator<'_, '_> {
         let mut limits = Vec::new();
         for (i, l) in sec.limits.iter().enumerate() {
             let p = base.key("limits").index(i);
-            let Some(j) = joints.iter().find(|j| j.name == l.joint) else {
-                self.err(
-                    ProblemKind::Reference,
-                    p.key("joint"),
-                    format!("unknown joint `{}`", l.joint),
-                );
+            let Some(j) = self.revolute_or_prismatic(&joints, &l.joint, &p, "limits") else {
                 continue;
             };
-            let (lo, hi, scale, unit) = match j.kind {
-                JointKind::Revolute => (l.min_deg, l.max_deg, std::f64::consts::PI / 180.0, "deg"),
-                JointKind::Prismatic => (l.min_mm, l.max_mm, MM, "mm"),
-                k => {
-                    self.err(
-                        ProblemKind::Value,
-                        p.key("joint"),
-                        format!(
-                            "limits apply to revolute and prismatic joints; `{}` is {k}",
-                            j.name
-                        ),
-                    );
-                    continue;
-                }
+            let (lo, hi, scale, unit) = if j.kind == JointKind::Revolute {
+                (l.min_deg, l.max_deg, std::f64::consts::PI / 180.0, "deg")
+            } else {
+                (l.min_mm, l.max_mm, MM, "mm")
             };
             let wrong = if unit == "deg" {
                 l.min_mm.is_some() || l.max_mm.is_some()
@@ -1300,40 +1318,25 @@ impl Validator<'_, '_> {
         let mut bushings = Vec::new();
         for (i, b) in sec.bushings.iter().enumerate() {
             let p = base.key("bushings").index(i);
-            let Some(j) = joints.iter().find(|j| j.name == b.joint) else {
-                self.err(
-                    ProblemKind::Reference,
-                    p.key("joint"),
-                    format!("unknown joint `{}`", b.joint),
-                );
+            let Some(j) = self.revolute_or_prismatic(&joints, &b.joint, &p, "bushings") else {
                 continue;
             };
-            let (rate, damping, scale, names, units) = match j.kind {
-                JointKind::Revolute => (
+            let (rate, damping, scale, names, units) = if j.kind == JointKind::Revolute {
+                (
                     b.rate_nm_per_deg,
                     b.damping_nms_per_deg,
                     180.0 / std::f64::consts::PI,
                     ["rate_nm_per_deg", "damping_nms_per_deg"],
                     ["N·m/deg", "N·m·s/deg"],
-                ),
-                JointKind::Prismatic => (
+                )
+            } else {
+                (
                     b.rate_n_per_mm,
                     b.damping_ns_per_mm,
                     1.0 / MM,
                     ["rate_n_per_mm", "damping_ns_per_mm"],
                     ["N/mm", "N·s/mm"],
-                ),
-                k => {
-                    self.err(
-                        ProblemKind::Value,
-                        p.key("joint"),
-                        format!(
-                            "bushings apply to revolute and prismatic joints; `{}` is {k}",
-                            j.name
-                        ),
-                    );
-                    continue;
-                }
+                )
             };
             let wrong = if j.kind == JointKind::Revolute {
                 b.rate_n_per_mm.is_some() || b.damping_ns_per_mm.is_some()
