@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod golden;
+
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
