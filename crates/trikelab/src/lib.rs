@@ -45,3 +45,6 @@ pub mod study;
 pub mod study_html;
 pub mod tires;
 pub mod units;
+pub mod vehicle;
+
+pub use vehicle::{ApiError, Move, Vehicle};

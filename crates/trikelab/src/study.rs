@@ -22,6 +22,7 @@
 //!   own and compared with the prediction.
 
 use crate::routes::{RouteVehicle, drive_with, read_route, report, setup, vehicle_width_m};
+use crate::vehicle::Move;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -509,150 +510,34 @@ fn check_edit(file: &Path, what: &str, e: &EditFile, fixed: bool) -> Result<(), 
     }
 }
 
-/// The `[x, y, z]` of hardpoint `section.name` in a vehicle table (mm).
-fn hardpoint_mut<'a>(
-    t: &'a mut toml::Table,
-    name: &str,
-) -> Result<&'a mut toml::value::Array, String> {
-    let (sec, hp) = name.split_once('.').ok_or_else(|| {
-        format!("hardpoint `{name}`: write it as section.name (e.g. front.tierod_outer)")
-    })?;
-    let v = t
-        .get_mut(sec)
-        .and_then(|s| s.get_mut("hardpoints"))
-        .and_then(|h| h.get_mut(hp))
-        .ok_or_else(|| format!("no hardpoint `{hp}` in [{sec}.hardpoints]"))?;
-    let arr = match v {
-        toml::Value::Array(a) => a,
-        toml::Value::Table(tb) => match tb.get_mut("xyz") {
-            Some(toml::Value::Array(a)) => a,
-            _ => return Err(format!("hardpoint `{name}` has no `xyz`")),
-        },
-        _ => {
-            return Err(format!(
-                "hardpoint `{name}` is neither [x, y, z] nor a table with `xyz`"
-            ));
+impl EditFile {
+    /// The move this edit makes with value `v` (mm, deg or the key's unit);
+    /// [`check_edit`] has made sure the fields its kind needs are set.
+    pub fn to_move(&self, v: f64) -> Result<Move, String> {
+        match self.kind.as_str() {
+            "move" => Ok(Move::Translate {
+                hardpoints: self.hardpoints.clone(),
+                direction: self.direction.unwrap_or([1.0, 0.0, 0.0]),
+                mm: v,
+            }),
+            "rotate" => Ok(Move::Rotate {
+                hardpoints: self.hardpoints.clone(),
+                axis: self.axis.unwrap_or([0.0, 1.0, 0.0]),
+                about: self.about.clone().unwrap_or_default(),
+                deg: v,
+            }),
+            "value" => Ok(Move::Value {
+                key: self.key.clone().unwrap_or_default(),
+                value: v,
+            }),
+            k => Err(format!("edit kind `{k}`")),
         }
-    };
-    if arr.len() != 3 {
-        return Err(format!(
-            "hardpoint `{name}` does not have three coordinates"
-        ));
     }
-    Ok(arr)
-}
-
-fn num(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(x) => Some(*x),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
-}
-
-fn read_point(t: &mut toml::Table, name: &str) -> Result<[f64; 3], String> {
-    let a = hardpoint_mut(t, name)?;
-    let mut p = [0.0; 3];
-    for (k, x) in a.iter().enumerate() {
-        p[k] = num(x)
-            .ok_or_else(|| format!("hardpoint `{name}`: coordinate {} is not a number", k + 1))?;
-    }
-    Ok(p)
-}
-
-fn write_point(t: &mut toml::Table, name: &str, p: [f64; 3]) -> Result<(), String> {
-    let a = hardpoint_mut(t, name)?;
-    for (k, x) in p.iter().enumerate() {
-        a[k] = toml::Value::Float(*x);
-    }
-    Ok(())
-}
-
-fn unit(d: [f64; 3]) -> [f64; 3] {
-    let n = d.iter().map(|x| x * x).sum::<f64>().sqrt();
-    [d[0] / n, d[1] / n, d[2] / n]
 }
 
 /// Applies edit `e` with value `v` to the vehicle table.
 fn apply(t: &mut toml::Table, e: &EditFile, v: f64) -> Result<(), String> {
-    match e.kind.as_str() {
-        "move" => {
-            let d = unit(e.direction.unwrap_or([1.0, 0.0, 0.0]));
-            for h in &e.hardpoints {
-                let p = read_point(t, h)?;
-                write_point(t, h, [p[0] + v * d[0], p[1] + v * d[1], p[2] + v * d[2]])?;
-            }
-            Ok(())
-        }
-        "rotate" => {
-            let k = unit(e.axis.unwrap_or([0.0, 1.0, 0.0]));
-            let about = e.about.as_deref().unwrap_or_default();
-            let c = read_point(t, about)?;
-            let (s, co) = v.to_radians().sin_cos();
-            for h in &e.hardpoints {
-                let p = read_point(t, h)?;
-                let r = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
-                // Rodrigues: r cosθ + (k × r) sinθ + k (k·r)(1 − cosθ).
-                let kxr = [
-                    k[1] * r[2] - k[2] * r[1],
-                    k[2] * r[0] - k[0] * r[2],
-                    k[0] * r[1] - k[1] * r[0],
-                ];
-                let kr = k[0] * r[0] + k[1] * r[1] + k[2] * r[2];
-                let q: Vec<f64> = (0..3)
-                    .map(|i| c[i] + r[i] * co + kxr[i] * s + k[i] * kr * (1.0 - co))
-                    .collect();
-                write_point(t, h, [q[0], q[1], q[2]])?;
-            }
-            Ok(())
-        }
-        "value" => set_key(t, e.key.as_deref().unwrap_or_default(), v),
-        k => Err(format!("edit kind `{k}`")),
-    }
-}
-
-/// Sets the scalar at a key path like `front.springs[0].rate_n_per_mm`.
-fn set_key(t: &mut toml::Table, key: &str, v: f64) -> Result<(), String> {
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut cur: &mut toml::Value = t
-        .get_mut(parts[0].split('[').next().unwrap_or_default())
-        .ok_or_else(|| format!("key `{key}`: no `{}`", parts[0]))?;
-    let index = |seg: &str| -> Result<(String, Option<usize>), String> {
-        match seg.split_once('[') {
-            Some((n, rest)) => {
-                let i = rest
-                    .strip_suffix(']')
-                    .and_then(|x| x.parse::<usize>().ok())
-                    .ok_or_else(|| format!("key `{key}`: bad index in `{seg}`"))?;
-                Ok((n.to_string(), Some(i)))
-            }
-            None => Ok((seg.to_string(), None)),
-        }
-    };
-    let (_, i0) = index(parts[0])?;
-    if let Some(i) = i0 {
-        cur = cur
-            .get_mut(i)
-            .ok_or_else(|| format!("key `{key}`: no element {i} of `{}`", parts[0]))?;
-    }
-    for seg in &parts[1..] {
-        let (n, i) = index(seg)?;
-        cur = cur
-            .get_mut(n.as_str())
-            .ok_or_else(|| format!("key `{key}`: no `{n}`"))?;
-        if let Some(i) = i {
-            cur = cur
-                .get_mut(i)
-                .ok_or_else(|| format!("key `{key}`: no element {i} of `{n}`"))?;
-        }
-    }
-    match cur {
-        toml::Value::Float(_) | toml::Value::Integer(_) => {
-            *cur = toml::Value::Float(v);
-            Ok(())
-        }
-        _ => Err(format!("key `{key}` is not a number")),
-    }
+    crate::vehicle::moves::apply(t, &e.to_move(v)?)
 }
 
 /// One finished trial.
