@@ -4,7 +4,12 @@
 //! 10 s free-motion simulations with the default error-controlled
 //! integrator (Dormand–Prince 5(4), rtol 1e-8, atol 1e-8, 10 ms output).
 //! In-process baseline: one evaluation of Kane's `M(q)` and `F(q, u)` at
-//! the reference state of the same vehicle.
+//! the reference state of the same vehicle. Each vehicle is loaded and
+//! lowered once through the library API (`trikelab::Vehicle`); the `api_`
+//! benches time the API's own analyses on it: `Vehicle::stability` at the
+//! same 101 speeds (benchmark form, eigenvalues, named modes, both crossing
+//! scans refined by bisection) and `Vehicle::simulate` over the same 10 s
+//! (the run from the static equilibrium and its channel table).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -16,6 +21,9 @@ use std::time::Duration;
 use trike_dynamics::linear::benchmark_form;
 use trike_dynamics::model::{Coord, Model};
 use trike_dynamics::sim::{Simulation, State, run};
+use trikelab::Vehicle;
+use trikelab::vehicle::Contact;
+use trikelab::vehicle::dynamics::{SimulateOptions, StabilityOptions};
 
 /// Simulated time of the simulation benches: 10 s under `cargo bench`;
 /// under `cargo test --benches` (criterion's test mode, debug build, one
@@ -28,14 +36,15 @@ fn sim_seconds() -> f64 {
     }
 }
 
-fn load(file: &str, contact: trikelab::dynamics::Contact) -> Model {
+fn vehicle(file: &str) -> Vehicle {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("configs/vehicles")
         .join(file);
-    let v = trikelab::spec::load(&path).expect("vehicle file");
-    trikelab::dynamics::model_with_elements_contact(&v, contact)
-        .expect("dynamics model")
-        .0
+    Vehicle::load(&path).expect("vehicle file")
+}
+
+fn load(v: &Vehicle, contact: Contact) -> Model {
+    v.dynamics(contact).expect("dynamics model").model.clone()
 }
 
 /// Upright straight running at `v` m/s with a roll-rate kick (rad/s).
@@ -47,7 +56,8 @@ fn start(model: &Model, v: f64, kick: f64) -> State {
 }
 
 fn bench_vehicle(c: &mut Criterion, name: &str, file: &str, v: f64, kick: f64) {
-    let model = load(file, trikelab::dynamics::Contact::Rolling);
+    let vehicle = vehicle(file);
+    let model = load(&vehicle, Contact::Rolling);
     let s0 = start(&model, v, kick);
     let speeds: Vec<f64> = (0..=100).map(|k| 0.1 * k as f64).collect();
     let mut g = c.benchmark_group(format!("dynamics_{name}"));
@@ -72,6 +82,26 @@ fn bench_vehicle(c: &mut Criterion, name: &str, file: &str, v: f64, kick: f64) {
     g.bench_function("free_motion_10_s_dopri5", |b| {
         b.iter(|| black_box(run(&model, &s0, &[], &opts).unwrap().stats.evaluations))
     });
+    let stability = StabilityOptions {
+        speeds_mps: speeds.clone(),
+        rolling: true,
+        ..Default::default()
+    };
+    g.bench_function("api_stability_101_speeds", |b| {
+        b.iter(|| black_box(vehicle.stability(&stability).unwrap().capsize_speed_mps))
+    });
+    let simulate = SimulateOptions {
+        kick: trike_dynamics::analysis::KickOptions {
+            speed_mps: v,
+            roll_rate_radps: kick,
+            simulation: opts,
+            ..Default::default()
+        },
+        rolling: true,
+    };
+    g.bench_function("api_simulate_10_s_dopri5", |b| {
+        b.iter(|| black_box(vehicle.simulate(&simulate).unwrap().stats.evaluations))
+    });
     g.finish();
 }
 
@@ -79,7 +109,7 @@ fn bench_vehicle(c: &mut Criterion, name: &str, file: &str, v: f64, kick: f64) {
 /// 30 km/h from the static equilibrium after a small roll kick, samples
 /// every 1 ms; and the linearisation on tires at one speed.
 fn bench_on_tires(c: &mut Criterion) {
-    let model = load("research_2f1r.toml", trikelab::dynamics::Contact::AsFile);
+    let model = load(&vehicle("research_2f1r.toml"), Contact::AsFile);
     let q = model
         .static_equilibrium(&DVector::zeros(model.n_coords()))
         .unwrap();

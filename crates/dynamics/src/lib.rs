@@ -24,6 +24,16 @@
 //! code serves a bicycle and a 2F1R vehicle whose front wheels sit on a
 //! linkage.
 //!
+//! The analyses built on these, each one function with a plain options
+//! struct and typed results, live in [`analysis`]: stability over a speed
+//! list with named modes, wobble, weave and capsize speeds and the
+//! roll-per-steering-torque response and lag
+//! ([`analysis::stability()`]); steady turns over a speed list with the
+//! steady-circle indexes of Eqs. 5–7 ([`analysis::steady_circle`]); runs
+//! after a kick and their channels as a table ([`analysis::kick_run`],
+//! [`analysis::channel_table`]). `examples/whipple_stability.rs` builds the
+//! benchmark bicycle in code and prints its weave and capsize speeds.
+//!
 //! ```
 //! use nalgebra::{DVector, Matrix3, Point3, Unit, Vector3};
 //! use trike_kinematics::linkage::{LinkageSpec, WheelSpec};
@@ -82,6 +92,7 @@
 //!   gravity, springs) is conserved to the integrator's tolerance (tested
 //!   to 1e-8 over 10 s).
 
+pub mod analysis;
 pub mod control;
 pub mod linear;
 pub mod model;

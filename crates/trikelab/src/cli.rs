@@ -49,15 +49,15 @@ pub enum Command {
     Synthesize(crate::cmd_topology::SynthesizeArgs),
     /// Linear stability of upright straight running against speed:
     /// eigenvalues, weave and capsize speeds, root-locus plots.
-    Eigen(crate::cmd_dynamics::EigenArgs),
+    Eigen(crate::cmd_eigen::EigenArgs),
     /// Nonlinear free motion after a roll-rate kick: roll, steer, their
     /// rates, forward speed and energy against time (CSV and SVG).
-    Simulate(crate::cmd_dynamics::SimulateArgs),
+    Simulate(crate::cmd_simulate::SimulateArgs),
     /// Steady turn on tires at a speed (km/h) and radius (m): roll, steer
     /// angle of every wheel, slip angles, tire forces, steering and drive
     /// torque, and the steady-circle indexes (Eqs. 5–7); `--speeds` for
     /// the steady-circle curves.
-    Trim(crate::cmd_dynamics::TrimArgs),
+    Trim(crate::cmd_trim::TrimArgs),
     /// Drive vehicles along route files with the preview rider (steering
     /// torque only, speed held): time histories, lanes passed, lateral
     /// error and the route indexes (Eqs. 5–9, delays).
@@ -181,7 +181,7 @@ pub fn run(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
 
 /// Whether a command was asked for JSON output.
 fn wants_json(c: &Command) -> bool {
-    use crate::cmd_dynamics::EigenFormat;
+    use crate::dyn_args::EigenFormat;
     match c {
         Command::Check(a) => a.format == Format::Json,
         Command::Springs(a) => a.format == Format::Json,
@@ -254,9 +254,9 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
         Command::Taguchi(a) => crate::cmd_taguchi::run(&a, out, err),
         Command::Atlas(a) => crate::cmd_topology::run_atlas(&a, out, err),
         Command::Synthesize(a) => crate::cmd_topology::run_synthesize(&a, out, err),
-        Command::Eigen(a) => crate::cmd_dynamics::run_eigen(&a, out, err),
-        Command::Simulate(a) => crate::cmd_dynamics::run_simulate(&a, out, err),
-        Command::Trim(a) => crate::cmd_dynamics::run_trim(&a, out, err),
+        Command::Eigen(a) => crate::cmd_eigen::run_eigen(&a, out, err),
+        Command::Simulate(a) => crate::cmd_simulate::run_simulate(&a, out, err),
+        Command::Trim(a) => crate::cmd_trim::run_trim(&a, out, err),
         Command::Route(a) => crate::cmd_route::run(&a, false, out, err),
         Command::Routes(a) => crate::cmd_route::run(&a, true, out, err),
         Command::Study(a) => crate::cmd_study::run(&a, out, err),

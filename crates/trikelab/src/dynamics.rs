@@ -219,7 +219,7 @@ pub const JOINT_STOP_RATE: f64 = 1e3;
 pub const JOINT_STOP_DAMPING: f64 = 2.0;
 
 /// Where a force element's numbers came from.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ElementInfo {
     /// Spring or damper name.
     pub name: String,
@@ -525,21 +525,7 @@ fn lump(lk: &Linkage, p: &crate::spec::Part) -> Result<Vec<BodyMass>, String> {
 /// `y`, `z`, `yaw`, `roll`, `pitch`, then the joint of each internal
 /// coordinate, then `spin <wheel>`.
 pub fn coordinate_name(spec: &ModelSpec, q: usize) -> String {
-    const BODY_COORDS: [&str; 6] = ["x", "y", "z", "yaw", "roll", "pitch"];
-    if let Some(n) = BODY_COORDS.get(q) {
-        return (*n).to_string();
-    }
-    let k = q - BODY_COORDS.len();
-    match spec.coordinates.get(k) {
-        Some(
-            InternalCoordinate::JointAngle { joint } | InternalCoordinate::JointSlide { joint },
-        ) => joint.clone(),
-        None => spec
-            .linkage
-            .wheels
-            .get(k - spec.coordinates.len())
-            .map_or_else(|| format!("q{q}"), |w| format!("spin {}", w.name)),
-    }
+    trike_dynamics::analysis::coordinate_name(spec, q)
 }
 
 /// The dynamics model of a vehicle, springs preloaded for equilibrium at

@@ -26,16 +26,22 @@
 
 pub mod check;
 pub mod cli;
-pub mod cmd_dynamics;
+#[cfg(test)]
+mod cmd_dynamics_tests;
+pub mod cmd_eigen;
 pub mod cmd_route;
 pub mod cmd_run;
+pub mod cmd_simulate;
 pub mod cmd_study;
 pub mod cmd_taguchi;
 pub mod cmd_topology;
+pub mod cmd_trim;
+pub mod dyn_args;
 pub mod dynamics;
 pub mod kin;
 pub mod lower;
 pub mod plot;
+pub mod render;
 #[cfg(test)]
 mod robustness;
 pub mod routes;

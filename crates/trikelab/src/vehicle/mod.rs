@@ -29,6 +29,7 @@
 //! * Methods never print, never read other files than those the vehicle
 //!   file names (tire coefficient sets), and return typed errors.
 
+pub mod dynamics;
 pub mod moves;
 
 pub use moves::Move;

@@ -1,0 +1,598 @@
+//! Tests of `trike eigen`, `trike simulate` and `trike trim` through the
+//! command line.
+
+mod cli_tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use crate::cli::EXIT_USAGE;
+    use crate::dyn_args::*;
+    use serde_json::Value;
+    use std::path::{Path, PathBuf};
+
+    /// Columns of the simulation CSV before the force-element columns.
+    const SIM_HEADER: &str = "t_s,x_m,y_m,yaw_rad,yaw_rate_radps,roll_rad,steer_rad,roll_rate_radps,steer_rate_radps,forward_speed_mps,steer_torque_nm,drive_torque_nm,energy_j";
+
+    fn bicycle() -> String {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/benchmark_bicycle.toml")
+            .to_str()
+            .unwrap()
+            .to_string()
+    }
+
+    fn trike(args: &[&str]) -> (i32, String, String) {
+        crate::cli::run_args(args)
+    }
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("trike-dyn-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn eigen_text_reports_weave_and_capsize_speeds() {
+        let f = bicycle();
+        let (code, out, err) = trike(&["eigen", &f, "--speeds", "0:10:0.1"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("weave speed   4.2924 m/s"), "{out}");
+        assert!(out.contains("capsize speed 6.0243 m/s"), "{out}");
+        assert!(
+            out.contains("self-stable for 4.2924 < v < 6.0243 m/s"),
+            "{out}"
+        );
+        assert!(out.contains("q = [roll, steer]"), "{out}");
+        // One table row per speed.
+        let rows = out
+            .lines()
+            .filter(|l| {
+                l.trim_start().starts_with(|c: char| c.is_ascii_digit()) && !l.contains("m/s")
+            })
+            .count();
+        assert_eq!(rows, 101, "{out}");
+    }
+
+    #[test]
+    fn eigen_csv_and_json_and_plots() {
+        let f = bicycle();
+        let (code, out, err) = trike(&["eigen", &f, "--speeds", "0:10:0.1", "--format", "csv"]);
+        assert_eq!(code, 0, "{err}");
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(
+            lines[0],
+            "speed_mps,re_1,im_1,re_2,im_2,re_3,im_3,re_4,im_4"
+        );
+        assert_eq!(lines.len(), 102);
+        assert!(lines[4].starts_with("0.3,"), "{}", lines[4]);
+        // Table 2 of the paper at 5 m/s, sorted by real part: castering,
+        // the weave pair (−, +), capsize.
+        let row: Vec<f64> = lines[51].split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(row[0], 5.0);
+        let (re_w, im_w) = (row[5], row[6].abs());
+        assert!((re_w + 0.775_341_882_195_85).abs() < 1e-6, "{row:?}");
+        assert!((im_w - 4.464_867_713_788_23).abs() < 1e-6, "{row:?}");
+
+        let dir = temp_dir("eigen");
+        let d = dir.to_str().unwrap();
+        let (code, out, err) = trike(&[
+            "eigen", &f, "--speeds", "0:10:0.5", "--format", "json", "--out", d,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: Value = serde_json::from_str(&out).unwrap();
+        let w = j["weave_speed_mps"].as_f64().unwrap();
+        let c = j["capsize_speed_mps"].as_f64().unwrap();
+        assert_eq!(format!("{w:.4} {c:.4}"), "4.2924 6.0243");
+        assert_eq!(j["speeds"].as_array().unwrap().len(), 21);
+        for f in ["eigen.csv", "eigen_real.svg", "eigen_imag.svg"] {
+            let p = dir.join(format!("benchmark_bicycle_{f}"));
+            let s = std::fs::read_to_string(&p).unwrap();
+            let listed = j["files"].as_array().unwrap();
+            assert!(
+                listed.iter().any(|x| x == &p.display().to_string()),
+                "{out}"
+            );
+            if f.ends_with("svg") {
+                assert!(s.starts_with("<svg") && s.matches("<polyline").count() >= 4);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn eigen_usage_and_invalid_input() {
+        let f = bicycle();
+        for bad in ["10:0:1", "0:10:0", "0:10", "a:b:c", "0:1e9:1e-6"] {
+            let (code, _, err) = trike(&["eigen", &f, "--speeds", bad]);
+            assert_eq!(code, EXIT_USAGE, "{bad}: {err}");
+        }
+        let (code, _, _) = trike(&["eigen", &f, "--format", "xml"]);
+        assert_eq!(code, EXIT_USAGE);
+        let (code, _, err) = trike(&["eigen", "/nonexistent/bike.toml"]);
+        assert_eq!(code, EXIT_INVALID);
+        assert!(err.contains("/nonexistent/bike.toml"), "{err}");
+        // A file that loads but whose model has no wheel on the ground
+        // would be caught by the vehicle validation; a broken TOML file:
+        let dir = temp_dir("bad");
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("broken.toml");
+        std::fs::write(&p, "schema = 1\n[vehicle\n").unwrap();
+        let (code, _, err) = trike(&["eigen", p.to_str().unwrap()]);
+        assert_eq!(code, EXIT_INVALID);
+        assert!(err.contains("broken.toml"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn speed_ranges() {
+        let r = parse_speeds("0:10:0.1").unwrap();
+        let v = r.speeds();
+        assert_eq!(v.len(), 101);
+        assert_eq!(v[3], 0.3);
+        assert_eq!(v[100], 10.0);
+        assert_eq!(parse_speeds("4.6").unwrap().speeds(), vec![4.6]);
+        assert_eq!(
+            parse_speeds("1:2:0.3").unwrap().speeds(),
+            vec![1.0, 1.3, 1.6, 1.9]
+        );
+    }
+
+    #[test]
+    fn simulate_writes_csv_and_plot() {
+        let f = bicycle();
+        let dir = temp_dir("sim");
+        let d = dir.to_str().unwrap();
+        let (code, out, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "4.6",
+            "--roll-rate",
+            "0.5",
+            "--duration",
+            "0.4",
+            "--dt",
+            "0.02",
+            "--out",
+            d,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("completed 0.4 s"), "{out}");
+        let csv = std::fs::read_to_string(dir.join("benchmark_bicycle_simulate.csv")).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], SIM_HEADER);
+        assert_eq!(lines.len(), 22);
+        let first: Vec<f64> = lines[1].split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(first[0], 0.0);
+        assert_eq!(first[7], 0.5);
+        assert!((first[9] - 4.6).abs() < 1e-12);
+        let last: Vec<f64> = lines[21].split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(last[0], 0.4);
+        assert!(last.iter().all(|x| x.is_finite()));
+        assert!(last[5] > 0.01, "rolled right: {last:?}");
+        // Ran 0.4 s forward along x.
+        assert!((last[1] - 4.6 * 0.4).abs() < 0.05, "{last:?}");
+        let svg = std::fs::read_to_string(dir.join("benchmark_bicycle_simulate.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("steer (steer)"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn simulate_with_drive_torque_and_speed_hold() {
+        // 12 N·m on the rear wheel of the upright benchmark bicycle:
+        // v̇ = T / (r_R (m + I_R/r_R² + I_F/r_F²)).
+        let f = bicycle();
+        let col = |csv: &str, row: usize, k: usize| -> f64 {
+            csv.lines()
+                .nth(row)
+                .unwrap()
+                .split(',')
+                .nth(k)
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        let args = ["simulate", &f, "--speed", "3", "--roll-rate", "0"];
+        let (code, out, err) = trike(
+            &[
+                &args[..],
+                &["--duration", "1", "--dt", "0.5", "--drive", "const:12"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, 0, "{err}");
+        let me = 94.0 + 0.12 / 0.09 + 0.28 / 0.1225;
+        assert!(
+            (col(&out, 3, 9) - (3.0 + 12.0 / (0.3 * me))).abs() < 1e-6,
+            "{out}"
+        );
+        assert_eq!(col(&out, 3, 11), 12.0);
+        // The speed hold brings a braked bicycle back to its start speed.
+        let (code, out, err) = trike(
+            &[
+                &args[..],
+                &[
+                    "--duration",
+                    "6",
+                    "--dt",
+                    "1",
+                    "--hold-speed",
+                    "--hold-time-constant",
+                    "0.3",
+                ],
+                &["--drive", "pulse:0:1:-10"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("speed held (τ 0.3 s)"), "{err}");
+        assert!(col(&out, 2, 9) < 3.0 - 1e-3, "{out}");
+        assert!((col(&out, 7, 9) - 3.0).abs() < 1e-3, "{out}");
+        // A speed with a unit: 10.8 km/h is 3 m/s.
+        let (code, out_kmh, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "10.8km/h",
+            "--roll-rate",
+            "0",
+            "--duration",
+            "0.5",
+            "--dt",
+            "0.5",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!((col(&out_kmh, 1, 9) - 3.0).abs() < 1e-12, "{out_kmh}");
+        let (code, _, err) = trike(&["simulate", &f, "--speed", "3 mph"]);
+        assert_ne!(code, 0);
+        assert!(err.contains("is not a speed"), "{err}");
+        // Unknown drive wheel: a clear error.
+        let (code, _, err) = trike(
+            &[
+                &args[..],
+                &["--drive", "const:1", "--drive-wheel", "middle"],
+            ]
+            .concat(),
+        );
+        assert_eq!(code, EXIT_INVALID);
+        assert!(err.contains("middle"), "{err}");
+    }
+
+    #[test]
+    fn simulate_reports_a_capsize_and_prints_csv_without_out() {
+        let f = bicycle();
+        let (code, out, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "1",
+            "--duration",
+            "3",
+            "--dt",
+            "0.02",
+            "--capsize-deg",
+            "30",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.starts_with(SIM_HEADER));
+        assert!(err.contains("capsized at t = "), "{err}");
+    }
+
+    #[test]
+    fn simulate_with_steering_torque_profiles() {
+        // A step of 0.5 N·m left plus a table from a CSV file: the torque
+        // column is their sum; counter-steering leans the bicycle right.
+        let f = bicycle();
+        let dir = temp_dir("torque");
+        std::fs::create_dir_all(&dir).unwrap();
+        let table = dir.join("torque.csv");
+        std::fs::write(&table, "t_s,torque_nm\n0,0\n0.5,0.1\n1,0.1\n").unwrap();
+        let (code, out, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "5",
+            "--roll-rate",
+            "0",
+            "--duration",
+            "1",
+            "--dt",
+            "0.05",
+            "--torque",
+            "step:0.2:0.5",
+            "--torque",
+            &format!("csv:{}", table.display()),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            err.contains("2 steering-torque profile(s); Dormand–Prince"),
+            "{err}"
+        );
+        let rows: Vec<Vec<f64>> = out
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), 21);
+        let at = |t: f64| rows.iter().find(|r| (r[0] - t).abs() < 1e-9).unwrap();
+        assert_eq!(at(0.1)[10], 0.1 * 0.2);
+        assert!((at(0.75)[10] - 0.6).abs() < 1e-12);
+        assert!(at(1.0)[5] > 0.0, "leans right: {:?}", at(1.0));
+        // A broken table names the file and line; a bad profile is a usage
+        // error.
+        std::fs::write(&table, "t_s,torque_nm\n0,0\n0.5,x\n").unwrap();
+        let (code, _, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "5",
+            "--torque",
+            &format!("csv:{}", table.display()),
+        ]);
+        assert_eq!(code, EXIT_INVALID);
+        assert!(err.contains("torque.csv:3:"), "{err}");
+        for bad in ["step:1", "sine:1:0", "ramp:2:1:3", "wobble:1", "csv:"] {
+            let (code, _, err) = trike(&["simulate", &f, "--speed", "5", "--torque", bad]);
+            assert_eq!(code, EXIT_USAGE, "{bad}: {err}");
+        }
+        // RK4 as well.
+        let (code, out, err) = trike(&[
+            "simulate",
+            &f,
+            "--speed",
+            "5",
+            "--duration",
+            "0.2",
+            "--dt",
+            "0.05",
+            "--integrator",
+            "rk4",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(out.lines().count(), 6);
+        assert!(err.contains("RK4, step 0.05 s"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn eigen_names_modes_and_gives_the_roll_transfer_function() {
+        let f = bicycle();
+        let dir = temp_dir("frf");
+        let d = dir.to_str().unwrap();
+        let (code, out, err) = trike(&[
+            "eigen",
+            &f,
+            "--speeds",
+            "3:6:1",
+            "--frf",
+            "0.2:2:0.2",
+            "--out",
+            d,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        for name in ["weave", "capsize", "castering"] {
+            assert!(out.contains(name), "{name}: {out}");
+        }
+        assert!(out.contains("roll per steering torque at `steer`"), "{out}");
+        let frf = std::fs::read_to_string(dir.join("benchmark_bicycle_frf.csv")).unwrap();
+        let lines: Vec<&str> = frf.lines().collect();
+        assert_eq!(lines.len(), 1 + 4 * 10, "{frf}");
+        // The response at 0.2 Hz, 5 m/s: finite, the lag within one
+        // period, magnitude, phase and lag consistent with the components.
+        let row: Vec<f64> = lines
+            .iter()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|x| x.parse().unwrap())
+                    .collect::<Vec<f64>>()
+            })
+            .find(|r| r[0] == 5.0 && (r[1] - 0.2).abs() < 1e-12)
+            .unwrap();
+        assert!(row[4] > 0.0 && (0.0..5.0).contains(&row[6]), "{row:?}");
+        let lag = (-row[3].atan2(row[2])).rem_euclid(2.0 * std::f64::consts::PI)
+            / (2.0 * std::f64::consts::PI * 0.2);
+        assert!((lag - row[6]).abs() < 1e-5, "{row:?}");
+        assert!((row[2].hypot(row[3]) - row[4]).abs() < 1e-12, "{row:?}");
+        assert!(
+            (row[3].atan2(row[2]).to_degrees() - row[5]).abs() < 1e-5,
+            "{row:?}"
+        );
+        let modes = std::fs::read_to_string(dir.join("benchmark_bicycle_modes.csv")).unwrap();
+        assert!(modes.starts_with("speed_mps,mode,re,im,frequency_hz,damping_ratio"));
+        assert_eq!(modes.lines().count(), 1 + 4 * 3, "{modes}");
+        assert!(
+            std::fs::read_to_string(dir.join("benchmark_bicycle_frf.svg"))
+                .unwrap()
+                .starts_with("<svg")
+        );
+        let (code, _, _) = trike(&["eigen", &f, "--frf", "2:1:0.1"]);
+        assert_eq!(code, EXIT_USAGE);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn simulate_usage_errors() {
+        let f = bicycle();
+        for args in [
+            vec!["simulate", &f],
+            vec!["simulate", &f, "--speed", "x"],
+            vec!["simulate", &f, "--speed", "4", "--dt", "0"],
+            vec!["simulate", &f, "--speed", "4", "--duration", "-1"],
+            vec!["simulate", &f, "--speed", "inf"],
+        ] {
+            let (code, _, _) = trike(&args);
+            assert_eq!(code, EXIT_USAGE, "{args:?}");
+        }
+    }
+}
+
+/// `trike trim`: usage and rolling contact.
+mod trim_tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    #[test]
+    fn trim_needs_tires_and_a_valid_radius() {
+        let bike = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/benchmark_bicycle.toml");
+        let f = bike.to_str().unwrap();
+        let (code, _, err) = crate::cli::run_args(&["trim", f, "--speed", "20", "--radius", "30"]);
+        assert_eq!(code, 1);
+        assert!(err.contains("needs tire models"), "{err}");
+        let (code, _, _) = crate::cli::run_args(&["trim", f, "--speed", "20", "--radius", "0"]);
+        assert_eq!(code, crate::cli::EXIT_USAGE);
+        let (code, _, _) = crate::cli::run_args(&["trim", f, "--radius", "20"]);
+        assert_eq!(code, crate::cli::EXIT_USAGE);
+    }
+}
+
+mod trim_research_tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    /// A turn beyond the vehicle's limit is a typed error that says where
+    /// the steady turns end and why (the research co-link on its stop),
+    /// the same for a left and a right turn. The continuation subdivides
+    /// its steps, so it gets to the limit.
+    #[test]
+    #[ignore = "Newton on both trikes: run in release"]
+    fn a_turn_beyond_the_limit_says_where_and_why() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles");
+        let model = |f: &str| {
+            let v = crate::spec::load(&dir.join(f)).unwrap();
+            crate::dynamics::model_with_elements(&v).unwrap().0
+        };
+        let spec = |kmh: f64, r: f64, steer: &str| trike_dynamics::trim::TurnSpec {
+            speed_mps: kmh / 3.6,
+            radius_m: r,
+            steer_joint: steer.into(),
+            drive_wheel: "rear".into(),
+        };
+        let m = model("research_2f1r.toml");
+        let e = trike_dynamics::trim::steady_turn(&m, &spec(30.0, 20.0, "steer_pivot"), None)
+            .unwrap_err();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2: a,
+            ref why,
+            ..
+        } = e
+        else {
+            panic!("{e}")
+        };
+        assert!((1.4..2.0).contains(&a), "{e}");
+        assert!(why.contains("`colink_pivot` is on its motion limit"), "{e}");
+        // The same turn to the right: the same limit, mirrored.
+        let e2 = trike_dynamics::trim::steady_turn(&m, &spec(30.0, -20.0, "steer_pivot"), None)
+            .unwrap_err();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2: a2,
+            ..
+        } = e2
+        else {
+            panic!("{e2}")
+        };
+        assert!((a - a2).abs() < 1e-6 * a, "{a} vs {a2}");
+    }
+
+    /// The co-link finding of issue 15: without centring the research
+    /// co-link runs onto its ±5° stop in a turn and the trims give up near
+    /// 12° of lean; a centring bushing (5 N·m/deg, 0.0035 N·m·s/deg) holds
+    /// it and the trims reach about 20° (where the front linkage, as
+    /// reconstructed, stops assembling: docs/vehicles.md).
+    #[test]
+    #[ignore = "Newton on the research trike: run in release"]
+    fn a_colink_bushing_lets_the_research_trike_trim_to_20_degrees() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let text = std::fs::read_to_string(dir.join("vehicles/research_2f1r.toml")).unwrap();
+        let tires = format!("\"{}/", dir.display());
+        let with = text.replace("\"../", &tires).replacen(
+            "\n[rear]\n",
+            "\n[[front.bushings]]\njoint = \"colink_pivot\"\nrate_nm_per_deg = 5\ndamping_nms_per_deg = 0.0035\n\n[rear]\n",
+            1,
+        );
+        let f = std::env::temp_dir().join(format!("trikelab_bushing_{}.toml", std::process::id()));
+        std::fs::write(&f, with).unwrap();
+        let plain = dir.join("vehicles/research_2f1r.toml");
+        let trim = |file: &std::path::Path| {
+            crate::cli::run_args(&[
+                "trim",
+                file.to_str().unwrap(),
+                "--speed",
+                "30km/h",
+                "--radius",
+                "20",
+                "--format",
+                "json",
+            ])
+        };
+        let (code, _, err) = trim(&plain);
+        assert_ne!(
+            code, 0,
+            "the plain research trike now trims at 30 km/h on 20 m: {err}"
+        );
+        let (code, out, err) = trim(&f);
+        let _ = std::fs::remove_file(&f);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let roll = j["trims"][0]["roll_deg"].as_f64().unwrap();
+        let v: f64 = 30.0 / 3.6;
+        let kinematic = (v * v / (9.81 * 20.0)).atan().to_degrees();
+        assert!(roll < -kinematic && roll > -30.0, "{roll} vs {kinematic}");
+    }
+
+    #[test]
+    #[ignore = "Newton on the research trike: run in release"]
+    fn the_research_trike_trims_on_a_20_m_circle() {
+        // Counter-steering torque (opposite to the turn) and more lean than
+        // atan(v²/(gR)) on its wide tires; both front wheels loaded; the
+        // steady-circle curve up to 20 km/h solves speed by speed.
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/research_2f1r.toml");
+        let (code, out, err) = crate::cli::run_args(&[
+            "trim",
+            f.to_str().unwrap(),
+            "--speeds",
+            "5:20:5km/h",
+            "--radius",
+            "20",
+            "--format",
+            "csv",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let rows: Vec<Vec<String>> = out
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        assert_eq!(rows.len(), 4, "{out}");
+        for r in &rows {
+            let num = |k: usize| r[k].parse::<f64>().unwrap();
+            let (v, roll, tau) = (num(0) / 3.6, num(3), num(4));
+            let kinematic = (v * v / (9.81 * 20.0)).atan().to_degrees();
+            assert!(roll < 0.0 && -roll > 0.9 * kinematic, "{r:?}");
+            assert!(tau < 0.0, "counter-steering torque: {r:?}");
+            // front_l and front_r loads (columns 8 + 4 and 17 + 4: nine
+            // columns per wheel, camber and inclination among them).
+            assert!(num(12) > 100.0 && num(21) > 100.0, "{r:?}");
+        }
+        // Modes in the turn at 15 km/h: one wobble, the weave and the
+        // capsize named, every eigenvalue finite.
+        let (code, out, err) = crate::cli::run_args(&[
+            "trim",
+            f.to_str().unwrap(),
+            "--speed",
+            "15km/h",
+            "--radius",
+            "20",
+            "--modes",
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let modes = j["trims"][0]["modes"].as_array().unwrap();
+        let named = |n: &str| modes.iter().filter(|m| m["name"] == n).count();
+        assert_eq!(named("wobble"), 1, "{out}");
+        assert!(named("weave") >= 1 && named("capsize") >= 1, "{out}");
+        let wobble = modes.iter().find(|m| m["name"] == "wobble").unwrap();
+        let hz = wobble["frequency_hz"].as_f64().unwrap();
+        assert!((6.0..12.0).contains(&hz), "{hz}");
+    }
+}

@@ -1,0 +1,3 @@
+//! Rendering: every report of the library API to text, JSON, CSV and SVG.
+
+pub mod dynamics;
