@@ -1,7 +1,7 @@
 //! The analyses of a model, usable without any file format: linear
 //! stability over a list of speeds with named modes, wobble, weave and
 //! capsize speeds and the roll-per-steering-torque frequency response
-//! ([`stability`]); steady turns over a list of speeds with the
+//! ([`stability()`]); steady turns over a list of speeds with the
 //! steady-circle indexes of the paper's Eqs. 5–7 ([`circle`]); runs from
 //! upright straight running after a kick, under steering- and
 //! drive-torque profiles, and their channels as a typed table ([`kick`]).

@@ -7,7 +7,7 @@
 //! With rolling contact the model is linearised once in the benchmark form
 //! of Meijaard et al. (2007) ([`BenchmarkForm`]); on tires a first-order
 //! state space is built about the static equilibrium at every speed
-//! ([`state_space`](crate::linear::state_space)).
+//! ([`crate::linear::state_space`]).
 
 use super::AnalysisError;
 use super::names::{coordinate_name, rate_name, unique_names};
