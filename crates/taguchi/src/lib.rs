@@ -21,6 +21,8 @@
 //! * [`worksheet`] — reading an experiment kept as a worksheet (parsed
 //!   cells): factor columns matched to or checked against the array,
 //!   responses, replicates, long format.
+//! * [`experiment`] — the whole analysis of one response in one call (SN,
+//!   means, tables, both ANOVAs, optimum, predictions with intervals).
 //! * [`refine`] — two-stage refinement around a chosen combination.
 //! * [`assign`] — choosing the smallest array for factors and interactions.
 //! * [`extras`] — Lenth's pseudo standard error, multi-response selection
@@ -57,6 +59,7 @@ pub mod anova;
 pub mod array;
 pub mod assign;
 pub mod error;
+pub mod experiment;
 pub mod extras;
 pub mod gf;
 pub mod refine;

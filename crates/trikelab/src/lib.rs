@@ -36,9 +36,11 @@ pub mod dynamics;
 pub mod kin;
 pub mod lower;
 pub mod plot;
+pub mod render;
 #[cfg(test)]
 mod robustness;
 pub mod routes;
+pub mod sheet;
 pub mod spec;
 pub mod springs;
 pub mod study;
