@@ -145,6 +145,85 @@ impl Design {
             .collect()
     }
 
+    /// Parses a combination label such as `A4B4C4D4E4` — the inverse of
+    /// [`Design::label`]: factor names in any order (the longest name that
+    /// matches first at each position), each followed by its level, every
+    /// factor exactly once; whitespace is ignored.
+    ///
+    /// ```
+    /// use trike_taguchi::{analysis::Design, array::OrthogonalArray};
+    /// let d = Design::new(OrthogonalArray::by_name("L9(3^4)")?, &["A", "B", "C", "D"])?;
+    /// assert_eq!(d.parse_combination("A2 B3 C1 D2")?, vec![2, 3, 1, 2]);
+    /// assert_eq!(d.parse_combination("D2C1B3A2")?, vec![2, 3, 1, 2]);
+    /// assert!(d.parse_combination("A2B3C1").is_err());
+    /// assert!(d.parse_combination("A2B3C1D4").is_err());
+    /// # Ok::<(), trike_taguchi::TaguchiError>(())
+    /// ```
+    pub fn parse_combination(&self, text: &str) -> Result<Vec<u8>> {
+        let bad = |m: String| TaguchiError::InvalidArgument(format!("`{text}`: {m}"));
+        let t: String = text.chars().filter(|c| !c.is_whitespace()).collect();
+        let mut names: Vec<(usize, &str)> = self
+            .factors
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (i, f.name.as_str()))
+            .collect();
+        names.sort_by_key(|(_, n)| std::cmp::Reverse(n.len()));
+        let all = || {
+            self.factors
+                .iter()
+                .map(|f| f.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut levels: Vec<Option<u8>> = vec![None; self.factors.len()];
+        let mut rest = t.as_str();
+        while !rest.is_empty() {
+            let (i, name) = names
+                .iter()
+                .find(|(_, n)| rest.starts_with(n))
+                .copied()
+                .ok_or_else(|| {
+                    bad(format!(
+                        "`{rest}` does not start with a factor name ({})",
+                        all()
+                    ))
+                })?;
+            rest = &rest[name.len()..];
+            let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+            rest = &rest[digits.len()..];
+            let f = &self.factors[i];
+            let level = digits
+                .parse::<u8>()
+                .ok()
+                .filter(|&l| l >= 1 && l <= f.levels)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "{name} needs a level 1..={} after it, found `{digits}`",
+                        f.levels
+                    ))
+                })?;
+            if levels[i].replace(level).is_some() {
+                return Err(bad(format!("{name} is given twice")));
+            }
+        }
+        let missing: Vec<&str> = self
+            .factors
+            .iter()
+            .zip(&levels)
+            .filter(|(_, l)| l.is_none())
+            .map(|(f, _)| f.name.as_str())
+            .collect();
+        if !missing.is_empty() {
+            return Err(bad(format!(
+                "no level for {} (give every factor, e.g. {})",
+                missing.join(", "),
+                self.label(&vec![1; self.factors.len()])
+            )));
+        }
+        Ok(levels.into_iter().flatten().collect())
+    }
+
     /// Checks there is one value per run, all finite.
     pub(crate) fn check_values(&self, values: &[f64]) -> Result<()> {
         if values.len() != self.array.runs() {

@@ -240,70 +240,6 @@ fn parse_delimiter(s: &str) -> Result<u8, (i32, String)> {
     }
 }
 
-/// Parses `A4B4C4D4E4` against the design's factor names (longest name
-/// first at each position); every factor exactly once.
-fn parse_combination(text: &str, design: &Design) -> Result<Vec<u8>, String> {
-    let t: String = text.chars().filter(|c| !c.is_whitespace()).collect();
-    let mut names: Vec<(usize, &str)> = design
-        .factors()
-        .iter()
-        .enumerate()
-        .map(|(i, f)| (i, f.name.as_str()))
-        .collect();
-    names.sort_by_key(|(_, n)| std::cmp::Reverse(n.len()));
-    let mut levels: Vec<Option<u8>> = vec![None; design.factors().len()];
-    let mut rest = t.as_str();
-    while !rest.is_empty() {
-        let (i, name) = names
-            .iter()
-            .find(|(_, n)| rest.starts_with(n))
-            .copied()
-            .ok_or_else(|| {
-                format!(
-                    "--predict `{text}`: `{rest}` does not start with a factor name ({})",
-                    design
-                        .factors()
-                        .iter()
-                        .map(|f| f.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            })?;
-        rest = &rest[name.len()..];
-        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
-        rest = &rest[digits.len()..];
-        let f = &design.factors()[i];
-        let level = digits
-            .parse::<u8>()
-            .ok()
-            .filter(|&l| l >= 1 && l <= f.levels)
-            .ok_or_else(|| {
-                format!(
-                    "--predict `{text}`: {name} needs a level 1..={} after it, found `{digits}`",
-                    f.levels
-                )
-            })?;
-        if levels[i].replace(level).is_some() {
-            return Err(format!("--predict `{text}`: {name} is given twice"));
-        }
-    }
-    let missing: Vec<&str> = design
-        .factors()
-        .iter()
-        .zip(&levels)
-        .filter(|(_, l)| l.is_none())
-        .map(|(f, _)| f.name.as_str())
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "--predict `{text}`: no level for {} (give every factor, e.g. {})",
-            missing.join(", "),
-            design.label(&vec![1; design.factors().len()])
-        ));
-    }
-    Ok(levels.into_iter().flatten().collect())
-}
-
 fn default_names(n: usize) -> Vec<String> {
     (0..n)
         .map(|i| {
@@ -394,9 +330,12 @@ fn plan(a: &AnalyzeArgs) -> Result<Plan, (i32, String)> {
     let requested = a
         .predict
         .as_deref()
-        .map(|t| parse_combination(t, &design))
+        .map(|t| design.parse_combination(t))
         .transpose()
-        .map_err(usage)?;
+        .map_err(|e| match e {
+            TaguchiError::InvalidArgument(m) => usage(format!("--predict {m}")),
+            e => usage(format!("--predict: {e}")),
+        })?;
     Ok(Plan {
         arr,
         names,

@@ -36,6 +36,7 @@ pub mod dynamics;
 pub mod kin;
 pub mod lower;
 pub mod plot;
+pub mod progress;
 pub mod render;
 #[cfg(test)]
 mod robustness;

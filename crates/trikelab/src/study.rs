@@ -413,26 +413,10 @@ impl Study {
 
 /// The levels of a run label such as `A1B4C4D4E4` of `study`'s factors.
 pub fn parse_label(study: &Study, label: &str) -> Result<Vec<u8>, String> {
-    let mut rest = label.trim();
-    let mut out = Vec::new();
-    for f in &study.spec.factors {
-        rest = rest
-            .strip_prefix(f.name.as_str())
-            .ok_or_else(|| format!("`{label}`: expected factor `{}` at `{rest}`", f.name))?;
-        let n = rest.chars().take_while(|c| c.is_ascii_digit()).count();
-        let l: u8 = rest[..n]
-            .parse()
-            .map_err(|_| format!("`{label}`: no level after `{}`", f.name))?;
-        if l == 0 || usize::from(l) > f.levels.len() {
-            return Err(format!("`{label}`: factor `{}` has no level {l}", f.name));
-        }
-        out.push(l);
-        rest = &rest[n..];
-    }
-    if !rest.is_empty() {
-        return Err(format!("`{label}`: `{rest}` left over"));
-    }
-    Ok(out)
+    study.design.parse_combination(label).map_err(|e| match e {
+        trike_taguchi::TaguchiError::InvalidArgument(m) => m,
+        e => e.to_string(),
+    })
 }
 
 fn sn_kind(s: &str) -> Result<SnKind, String> {

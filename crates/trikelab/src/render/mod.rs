@@ -4,6 +4,7 @@
 //! plotting layer (docs/decisions/0003-plotting.md).
 
 pub mod taguchi;
+pub mod topology;
 
 /// Text escaped for XML and HTML, in element content and in attribute
 /// values alike (`&`, `<`, `>`, `"`).

@@ -9,6 +9,7 @@
 
 pub mod error;
 pub mod raw;
+pub mod synthesis;
 mod validate;
 
 pub use error::{KeyPath, Problem, ProblemKind, Seg, SpecError};
