@@ -4,9 +4,7 @@
 //! `--out`.
 
 use crate::plot::{Series, line_plot};
-use crate::routes::{
-    RouteSetup, RouteVehicle, RunReport, drive, read_route, report, setup, vehicle_width_m,
-};
+use crate::routes::{RouteFile, RouteSetup, RunReport, read_route, report, setup, vehicle_width_m};
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -96,6 +94,60 @@ struct Block {
     runs: Vec<Result<RouteRun, String>>,
 }
 
+/// Reads every route file; the exit code and message of the first that
+/// cannot be read.
+fn read_routes(files: &[PathBuf]) -> Result<Vec<(PathBuf, RouteFile)>, String> {
+    files
+        .iter()
+        .map(|f| read_route(f).map(|r| (f.clone(), r)))
+        .collect()
+}
+
+/// One vehicle on every route: its blocks, and whether every run passed.
+/// `Err` is a file that cannot be loaded or a route that cannot be lowered
+/// for it (the command stops); a rider that cannot be designed for a route
+/// is reported and the other routes go on.
+fn drive_vehicle(
+    vf: &Path,
+    routes: &[(PathBuf, RouteFile)],
+    speeds: Option<&[f64]>,
+    err: &mut dyn Write,
+) -> Result<(Vec<Block>, bool), String> {
+    let lowering = |e: crate::ApiError| match e {
+        crate::ApiError::Lowering { file, message, .. } => {
+            format!("{}: error: {message}", file.display())
+        }
+        e => e.to_string(),
+    };
+    let v = crate::Vehicle::load(vf).map_err(lowering)?;
+    let width = vehicle_width_m(&v.route_vehicle().map_err(lowering)?.spec);
+    let mut blocks = Vec::new();
+    let mut ok = true;
+    for (f, rf) in routes {
+        let st = setup(f, rf, width)?;
+        let sp = speeds.map_or_else(|| st.speeds_mps.clone(), <[f64]>::to_vec);
+        let runs = match v.drive(&st, &sp, crate::routes::threads()) {
+            Ok(r) => r,
+            Err(e) => {
+                let m = match e {
+                    crate::ApiError::Analysis { message, .. } => message,
+                    e => e.to_string(),
+                };
+                let _ = writeln!(err, "{}: {m}", vf.display());
+                ok = false;
+                continue;
+            }
+        };
+        ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
+        blocks.push(Block {
+            vehicle: v.name().to_string(),
+            setup: st,
+            runs,
+        });
+    }
+    Ok((blocks, ok))
+}
+
 /// Runs the command (`all`: `trike routes`). Exit 0 when every run
 /// passed, 1 when any failed or could not start, 2 for bad arguments.
 pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
@@ -113,52 +165,38 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
             return crate::cli::EXIT_USAGE;
         }
     };
-    let mut routes = Vec::new();
-    for f in &files {
-        match read_route(f) {
-            Ok(r) => routes.push((f.clone(), r)),
-            Err(e) => {
-                let _ = writeln!(err, "{e}");
-                return crate::cli::EXIT_INVALID;
-            }
+    let routes = match read_routes(&files) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(err, "{e}");
+            return crate::cli::EXIT_INVALID;
         }
-    }
+    };
     let mut blocks = Vec::new();
     let mut ok = true;
     for vf in &a.files {
-        let veh = match RouteVehicle::load(vf) {
-            Ok(v) => v,
+        match drive_vehicle(vf, &routes, speeds.as_deref(), err) {
+            Ok((b, passed)) => {
+                blocks.extend(b);
+                ok &= passed;
+            }
             Err(e) => {
                 let _ = writeln!(err, "{e}");
                 return crate::cli::EXIT_INVALID;
             }
-        };
-        let width = vehicle_width_m(&veh.spec);
-        for (f, rf) in &routes {
-            let st = match setup(f, rf, width) {
-                Ok(s) => s,
-                Err(e) => {
-                    let _ = writeln!(err, "{e}");
-                    return crate::cli::EXIT_INVALID;
-                }
-            };
-            let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
-            let runs = match drive(&veh, &st, &sp) {
-                Ok(r) => r,
-                Err(e) => {
-                    let _ = writeln!(err, "{}: {e}", vf.display());
-                    ok = false;
-                    continue;
-                }
-            };
-            ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
-            blocks.push(Block {
-                vehicle: veh.name.clone(),
-                setup: st,
-                runs,
-            });
         }
     }
+    finish(a, &blocks, ok, out, err)
+}
+
+/// Renders and writes the results; the exit code.
+fn finish(
+    a: &RouteArgs,
+    blocks: &[Block],
+    ok: bool,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> i32 {
     let reports: Vec<RunReport> = blocks
         .iter()
         .flat_map(|b| {
@@ -168,7 +206,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
                 .map(|r| report(&b.vehicle, r))
         })
         .collect();
-    for b in &blocks {
+    for b in blocks {
         for r in &b.runs {
             if let Err(e) = r {
                 let _ = writeln!(err, "{}: error: {e}", b.vehicle);
@@ -176,7 +214,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
         }
     }
     let text = match a.format {
-        RouteFormat::Text => render_text(&blocks),
+        RouteFormat::Text => render_text(blocks),
         RouteFormat::Json => match serde_json::to_string_pretty(&reports) {
             Ok(j) => j + "\n",
             Err(e) => {
@@ -190,7 +228,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
         return crate::cli::EXIT_INVALID;
     }
     if let Some(dir) = &a.out
-        && let Err(e) = write_outputs(dir, &blocks, &reports, out)
+        && let Err(e) = write_outputs(dir, blocks, &reports, out)
     {
         let _ = writeln!(err, "{e}");
         return crate::cli::EXIT_INVALID;

@@ -10,7 +10,7 @@
 //! stability analysis of `trike eigen`, `routes::drive`), rendered.
 
 use crate::plot::{Series, line_plot};
-use crate::routes::{RouteVehicle, RunReport, drive, read_route, report, setup, vehicle_width_m};
+use crate::routes::{RunReport, read_route, report, setup, vehicle_width_m};
 use clap::Args;
 use std::fmt::Write as _;
 use std::io::Write;
@@ -35,11 +35,7 @@ pub struct RunArgs {
     pub speeds: Option<String>,
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
+use crate::render::xml_escape as esc;
 
 struct VehicleRun {
     name: String,
@@ -63,26 +59,24 @@ fn one(
         problems: Vec::new(),
         findings: Vec::new(),
     };
-    let v = match crate::spec::load(file) {
+    let v = match crate::Vehicle::load(file) {
         Ok(v) => v,
         Err(e) => {
             r.problems.push(e.to_string());
             return r;
         }
     };
-    r.name = v.name.clone();
-    r.sections.push((
-        "Vehicle".into(),
-        crate::check::render_text(&crate::check::summarize(&v)),
-    ));
-    match crate::kin::analyse(&v) {
+    r.name = v.name().to_string();
+    r.sections
+        .push(("Vehicle".into(), crate::check::render_text(&v.check())));
+    match crate::kin::analyse(v.spec()) {
         Ok(k) => r
             .sections
             .push(("Kinematics".into(), crate::kin::render_text(&k))),
         Err(e) => r.problems.push(format!("kinematics: {e}")),
     }
     match crate::springs::size_springs(
-        &v,
+        v.spec(),
         (1.0, 2.0),
         &trike_suspension::sizing::SizingOptions::exact(),
     ) {
@@ -100,8 +94,12 @@ fn one(
     } else {
         r.problems.push(format!("stability: {err}"));
     }
-    let veh = match RouteVehicle::from_vehicle(&v) {
+    let veh = match v.route_vehicle() {
         Ok(x) => x,
+        Err(crate::ApiError::Lowering { message, .. }) => {
+            r.problems.push(format!("routes: {message}"));
+            return r;
+        }
         Err(e) => {
             r.problems.push(format!("routes: {e}"));
             return r;
@@ -116,7 +114,7 @@ fn one(
             }
         };
         let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
-        match drive(&veh, &st, &sp) {
+        match v.drive(&st, &sp, crate::routes::threads()) {
             Ok(runs) => {
                 let mut reps = Vec::new();
                 let mut keep = Vec::new();
@@ -138,7 +136,8 @@ fn one(
                 }
                 r.routes.push((st.route.name.clone(), reps, keep));
             }
-            Err(e) => r.problems.push(e),
+            Err(crate::ApiError::Analysis { message, .. }) => r.problems.push(message),
+            Err(e) => r.problems.push(e.to_string()),
         }
     }
     r

@@ -35,11 +35,7 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
+use crate::render::xml_escape as esc;
 
 const COLOURS: [&str; 6] = [
     "#1f5fa8", "#c0392b", "#27ae60", "#8e44ad", "#d68910", "#2c3e50",

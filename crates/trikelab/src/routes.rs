@@ -337,10 +337,20 @@ impl RouteVehicle {
 
     /// Lowers a validated vehicle for route runs: its dynamics model on
     /// tires, the static equilibrium, the steering joint and the drive
-    /// (last, rear) wheel.
+    /// (last, rear) wheel. [`crate::Vehicle::route_vehicle`] does this once
+    /// per vehicle.
     pub fn from_vehicle(v: &crate::spec::Vehicle) -> Result<RouteVehicle, String> {
         let spec = crate::dynamics::model_spec(v)?;
         let (model, _, _) = crate::dynamics::model_with_elements(v)?;
+        RouteVehicle::from_dynamics(&v.name, &spec, &model)
+    }
+
+    /// [`RouteVehicle::from_vehicle`] from a dynamics lowering already made.
+    pub fn from_dynamics(
+        name: &str,
+        spec: &ModelSpec,
+        model: &Model,
+    ) -> Result<RouteVehicle, String> {
         if !model.has_tires() {
             return Err(
                 "route runs need a vehicle on tires (the file's wheels roll without slip)".into(),
@@ -350,7 +360,7 @@ impl RouteVehicle {
         if !model.independent_coords().contains(&steer) {
             return Err("the model has no free steering coordinate".into());
         }
-        let steer_joint = crate::dynamics::coordinate_name(&spec, steer);
+        let steer_joint = crate::dynamics::coordinate_name(spec, steer);
         let drive_wheel = spec
             .linkage
             .wheels
@@ -361,9 +371,9 @@ impl RouteVehicle {
             .static_equilibrium(&nalgebra::DVector::zeros(model.n_coords()))
             .map_err(|e| format!("static equilibrium: {e}"))?;
         Ok(RouteVehicle {
-            name: v.name.clone(),
-            spec,
-            model,
+            name: name.to_string(),
+            spec: spec.clone(),
+            model: model.clone(),
             q_ref,
             steer_joint,
             drive_wheel,

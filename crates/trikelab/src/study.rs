@@ -21,7 +21,7 @@
 //!   trials, naming them; the optimum is then confirmed by a trial of its
 //!   own and compared with the prediction.
 
-use crate::routes::{RouteVehicle, drive_with, read_route, report, setup, vehicle_width_m};
+use crate::routes::report;
 use crate::vehicle::Move;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -657,38 +657,34 @@ fn evaluate_row(
     std::fs::create_dir_all(&tdir).map_err(|e| err(&tdir, format!("cannot create: {e}")))?;
     let path = tdir.join(format!("{:03}_{}{tag}.toml", t.trial, t.label));
     write_atomic(&path, text.as_bytes())?;
-    let v = crate::spec::parse_str(&text, &path).map_err(|e| e.to_string())?;
+    let v = crate::Vehicle::parse_str(&text, &path).map_err(|e| e.to_string())?;
     let sdir = study.file.parent().unwrap_or(Path::new("."));
     let mut kin: Option<serde_json::Value> = None;
-    let mut rv: Option<RouteVehicle> = None;
     for r in &study.spec.responses {
         let obs = match r.kind.as_str() {
             "kinematics" => {
                 if kin.is_none() {
-                    let rep = crate::kin::analyse(&v).map_err(|e| format!("kinematics: {e}"))?;
+                    let rep =
+                        crate::kin::analyse(v.spec()).map_err(|e| format!("kinematics: {e}"))?;
                     kin = Some(serde_json::to_value(&rep).map_err(|e| e.to_string())?);
                 }
                 let k = kin.as_ref().ok_or("kinematics missing")?;
                 vec![kinematics_figure(k, &r.quantity)?]
             }
             _ => {
-                if rv.is_none() {
-                    rv =
-                        Some(RouteVehicle::from_vehicle(&v).map_err(|e| format!("dynamics: {e}"))?);
-                }
-                let veh = rv.as_ref().ok_or("dynamics missing")?;
                 let rf_path = sdir.join(r.route.as_deref().unwrap_or(Path::new("")));
-                let rf = read_route(&rf_path)?;
-                let st = setup(&rf_path, &rf, vehicle_width_m(&veh.spec))?;
+                let st = v.route(&rf_path).map_err(|e| route_error(&e))?;
                 let speeds: Vec<f64> = match &r.speeds_kmh {
                     Some(s) => s.iter().map(|k| k / 3.6).collect(),
                     None => st.speeds_mps.clone(),
                 };
-                let runs = drive_with(veh, &st, &speeds, threads)?;
+                let runs = v
+                    .drive(&st, &speeds, threads)
+                    .map_err(|e| route_error(&e))?;
                 let mut vals = Vec::new();
                 for run in runs {
                     let run = run?;
-                    let rep = report(&veh.name, &run);
+                    let rep = report(v.name(), &run);
                     if !rep.passed {
                         return Err(format!(
                             "{} at {:.0} km/h did not pass: {}",
@@ -706,6 +702,16 @@ fn evaluate_row(
         t.responses.entry(r.name.clone()).or_default().extend(obs);
     }
     Ok(())
+}
+
+/// A route error as the journal records it: the lowering's own message
+/// (`dynamics: …`) or the run's, without the file prefix of the API.
+fn route_error(e: &crate::ApiError) -> String {
+    match e {
+        crate::ApiError::Lowering { message, .. } => format!("dynamics: {message}"),
+        crate::ApiError::Analysis { message, .. } => message.clone(),
+        e => e.to_string(),
+    }
 }
 
 fn aggregate(v: &[f64], a: Aggregate) -> Vec<f64> {

@@ -14,12 +14,7 @@ use std::path::Path;
 /// name, km/h, and (time s, torque N·m, roll deg) of each.
 pub type History = (String, f64, Vec<(f64, f64, f64)>, Vec<(f64, f64, f64)>);
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+use crate::render::xml_escape as esc;
 
 /// Hardpoints (`section.name`, left-side definitions) whose position
 /// differs between two vehicle files: base and new, mm.
@@ -369,11 +364,11 @@ pub fn histories(study: &Study, r: &StudyReport, dir: &Path) -> Vec<History> {
             continue;
         };
         let run = |text: &str, path: &Path| -> Option<Vec<(f64, f64, f64)>> {
-            let v = crate::spec::parse_str(text, path).ok()?;
-            let veh = crate::routes::RouteVehicle::from_vehicle(&v).ok()?;
+            let v = crate::Vehicle::parse_str(text, path).ok()?;
+            let veh = v.route_vehicle().ok()?;
             let st = crate::routes::setup(&rf_path, &rf, crate::routes::vehicle_width_m(&veh.spec))
                 .ok()?;
-            let mut runs = crate::routes::drive_with(&veh, &st, &[kmh / 3.6], 1).ok()?;
+            let mut runs = v.drive(&st, &[kmh / 3.6], 1).ok()?;
             let run = runs.pop()?.ok()?;
             Some(
                 run.samples

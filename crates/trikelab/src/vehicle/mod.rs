@@ -16,8 +16,8 @@
 //! file's own numbers, in the file's units, and validate the result like any
 //! file), and the lowerings into the domain crates, each built the first
 //! time an analysis needs it and kept for the next: the kinematic
-//! [`Setup`](crate::kin::Setup) of each section, and the dynamics model on
-//! tires and on rolling contact.
+//! [`Setup`](crate::kin::Setup) of each section, the dynamics model on
+//! tires and on rolling contact, and the route model the rider drives.
 //!
 //! ## Invariants
 //! * A `Vehicle` has passed every rule of `docs/schema.md` (it is only made
@@ -30,6 +30,7 @@
 //!   file names (tire coefficient sets), and return typed errors.
 
 pub mod moves;
+mod routes;
 
 pub use moves::Move;
 
@@ -116,6 +117,7 @@ pub struct Vehicle {
     spec: Arc<spec::Vehicle>,
     dynamics_as_file: Cached<Dynamics>,
     dynamics_rolling: Cached<Dynamics>,
+    route_vehicle: Cached<crate::routes::RouteVehicle>,
 }
 
 impl Clone for Vehicle {
@@ -134,6 +136,7 @@ impl Vehicle {
             spec,
             dynamics_as_file: OnceLock::new(),
             dynamics_rolling: OnceLock::new(),
+            route_vehicle: OnceLock::new(),
         }
     }
 
