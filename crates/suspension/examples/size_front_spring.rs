@@ -5,6 +5,8 @@
 //!
 //! `cargo run -p trike-suspension --example size_front_spring`
 
+#![allow(clippy::print_stdout)] // an example prints its results
+
 use trike_suspension::SuspensionError;
 use trike_suspension::sizing::{MotionRatio, SizingOptions, SpringCase, size_spring};
 

@@ -6,6 +6,8 @@
 //!
 //! `cargo run -p trike-taguchi --example paper_table7`
 
+#![allow(clippy::print_stdout)] // an example prints its results
+
 use trike_taguchi::TaguchiError;
 use trike_taguchi::analysis::Design;
 use trike_taguchi::anova::Pooling;

@@ -4,6 +4,8 @@
 //!
 //! `cargo run -p trike-topology --example wishbone_mobility`
 
+#![allow(clippy::print_stdout)] // an example prints its results
+
 use trike_topology::atlas::{AtlasRequest, enumerate};
 use trike_topology::mobility::spatial_mobility;
 use trike_topology::{ChainGraph, JointKind};
