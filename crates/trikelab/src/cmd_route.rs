@@ -300,49 +300,72 @@ fn render_text(blocks: &[Block]) -> String {
 }
 
 fn summary_csv(reports: &[RunReport]) -> String {
-    let mut s = String::from(
-        "vehicle,route,speed_kmh,passed,outcome,rms_lateral_error_m,max_lateral_error_m,route_torque_nm,peak_torque_nm,peak_roll_deg,indexes\n",
-    );
-    for r in reports {
+    let header = [
+        "vehicle",
+        "route",
+        "speed_kmh",
+        "passed",
+        "outcome",
+        "rms_lateral_error_m",
+        "max_lateral_error_m",
+        "route_torque_nm",
+        "peak_torque_nm",
+        "peak_roll_deg",
+        "indexes",
+    ];
+    let rows = reports.iter().map(|r| {
         let ix: Vec<String> = r
             .indexes
             .iter()
             .map(|(n, v)| format!("{n}={v:e}"))
             .collect();
-        let _ = writeln!(
-            s,
-            "{},{},{},{},\"{}\",{:e},{:e},{:e},{:e},{:e},\"{}\"",
-            r.vehicle,
-            r.route,
-            r.speed_kmh,
-            r.passed,
-            r.outcome.replace('"', "'"),
-            r.rms_lateral_error_m,
-            r.max_lateral_error_m,
-            r.route_torque_nm,
-            r.peak_torque_nm,
-            r.peak_roll_deg,
-            ix.join(";")
-        );
-    }
-    s
+        vec![
+            r.vehicle.clone(),
+            r.route.clone(),
+            r.speed_kmh.to_string(),
+            r.passed.to_string(),
+            r.outcome.clone(),
+            format!("{:e}", r.rms_lateral_error_m),
+            format!("{:e}", r.max_lateral_error_m),
+            format!("{:e}", r.route_torque_nm),
+            format!("{:e}", r.peak_torque_nm),
+            format!("{:e}", r.peak_roll_deg),
+            ix.join(";"),
+        ]
+    });
+    crate::render::csv::document(&header, rows)
 }
 
 /// The time history of one run as CSV (full precision; units in the
 /// header; angles in degrees).
 pub fn history_csv(run: &RouteRun) -> String {
     let nw = run.samples.first().map_or(0, |s| s.wheel_steer_rad.len());
-    let mut s = String::from(
-        "t_s,s_m,x_m,y_m,yaw_deg,lateral_error_m,heading_error_deg,roll_deg,roll_rate_degps,yaw_rate_degps,speed_mps,steer_torque_nm,drive_torque_nm,lateral_accel_mps2",
-    );
+    let mut header: Vec<String> = [
+        "t_s",
+        "s_m",
+        "x_m",
+        "y_m",
+        "yaw_deg",
+        "lateral_error_m",
+        "heading_error_deg",
+        "roll_deg",
+        "roll_rate_degps",
+        "yaw_rate_degps",
+        "speed_mps",
+        "steer_torque_nm",
+        "drive_torque_nm",
+        "lateral_accel_mps2",
+    ]
+    .iter()
+    .map(|h| h.to_string())
+    .collect();
     for w in 0..nw {
-        let _ = write!(s, ",steer_{w}_deg,slip_{w}_deg");
+        header.push(format!("steer_{w}_deg"));
+        header.push(format!("slip_{w}_deg"));
     }
-    s.push('\n');
-    for x in &run.samples {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+    let deg = |v: &[f64], w: usize| v.get(w).copied().unwrap_or(f64::NAN).to_degrees();
+    let rows = run.samples.iter().map(|x| {
+        let mut row: Vec<String> = [
             x.t_s,
             x.s_m,
             x.x_m,
@@ -356,27 +379,19 @@ pub fn history_csv(run: &RouteRun) -> String {
             x.speed_mps,
             x.steer_torque_nm,
             x.drive_torque_nm,
-            x.lateral_accel_mps2
-        );
+            x.lateral_accel_mps2,
+        ]
+        .iter()
+        .map(f64::to_string)
+        .collect();
         for w in 0..nw {
-            let _ = write!(
-                s,
-                ",{},{}",
-                x.wheel_steer_rad
-                    .get(w)
-                    .copied()
-                    .unwrap_or(f64::NAN)
-                    .to_degrees(),
-                x.wheel_slip_rad
-                    .get(w)
-                    .copied()
-                    .unwrap_or(f64::NAN)
-                    .to_degrees()
-            );
+            row.push(deg(&x.wheel_steer_rad, w).to_string());
+            row.push(deg(&x.wheel_slip_rad, w).to_string());
         }
-        s.push('\n');
-    }
-    s
+        row
+    });
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    crate::render::csv::document(&header, rows)
 }
 
 fn write(path: &Path, text: &str, out: &mut dyn Write) -> Result<(), String> {

@@ -204,12 +204,16 @@ fn array_cmd(a: &ArrayArgs) -> CmdResult {
     let mut s = String::new();
     match a.format {
         ArrayFormat::Csv => {
-            let head: Vec<String> = (1..=arr.columns()).map(|c| c.to_string()).collect();
-            let _ = writeln!(s, "run,{}", head.join(","));
-            for (i, r) in arr.rows().iter().enumerate() {
-                let cells: Vec<String> = r.iter().map(u8::to_string).collect();
-                let _ = writeln!(s, "{},{}", i + 1, cells.join(","));
-            }
+            let head: Vec<String> = std::iter::once("run".to_string())
+                .chain((1..=arr.columns()).map(|c| c.to_string()))
+                .collect();
+            let head: Vec<&str> = head.iter().map(String::as_str).collect();
+            let rows = arr.rows().iter().enumerate().map(|(i, r)| {
+                std::iter::once((i + 1).to_string())
+                    .chain(r.iter().map(u8::to_string))
+                    .collect::<Vec<_>>()
+            });
+            s = crate::render::csv::document(&head, rows);
         }
         ArrayFormat::Json => {
             let v = json!({

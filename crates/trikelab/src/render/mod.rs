@@ -3,6 +3,7 @@
 //! one function here. SVG plots are drawn by [`crate::plot`], the one
 //! plotting layer (docs/decisions/0003-plotting.md).
 
+pub mod csv;
 pub mod taguchi;
 pub mod topology;
 
