@@ -1,5 +1,6 @@
 //! Text, JSON, CSV and SVG of the dynamics reports
-//! ([`StabilityReport`], [`TrimReport`], [`SimulateReport`]).
+//! ([`StabilityReport`], [`TrimReport`], [`SimulateReport`]); every CSV
+//! through the `csv` crate ([`super::csv::document`]).
 
 use crate::plot::{Series, line_plot};
 use crate::vehicle::dynamics::{
@@ -35,66 +36,91 @@ pub fn eigen_json(r: &StabilityReport, files: &[String]) -> Result<String, serde
     json_with_files(r, Some(files))
 }
 
+/// A CSV document from a header and formatted rows ([`super::csv`]).
+fn document(header: &[String], rows: Vec<Vec<String>>) -> String {
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    super::csv::document(&header, rows)
+}
+
 /// Eigenvalues per speed: `speed_mps,re_1,im_1,…`.
 pub fn eigen_csv(r: &StabilityReport) -> String {
     let n = r.speeds.first().map_or(0, |s| s.eigenvalues.len());
-    let mut s = String::from("speed_mps");
+    let mut header = vec!["speed_mps".to_string()];
     for k in 1..=n {
-        let _ = write!(s, ",re_{k},im_{k}");
+        header.extend([format!("re_{k}"), format!("im_{k}")]);
     }
-    s.push('\n');
-    for row in &r.speeds {
-        let _ = write!(s, "{}", row.speed_mps);
-        for [re, im] in &row.eigenvalues {
-            let _ = write!(s, ",{re:e},{im:e}");
-        }
-        s.push('\n');
-    }
-    s
+    let rows = r
+        .speeds
+        .iter()
+        .map(|row| {
+            let mut cells = vec![row.speed_mps.to_string()];
+            for [re, im] in &row.eigenvalues {
+                cells.extend([format!("{re:e}"), format!("{im:e}")]);
+            }
+            cells
+        })
+        .collect();
+    document(&header, rows)
 }
 
 /// Named modes per speed.
 pub fn modes_csv(r: &StabilityReport) -> String {
-    let mut s = String::from("speed_mps,mode,re,im,frequency_hz,damping_ratio\n");
-    for row in &r.speeds {
-        for m in &row.modes {
-            let _ = writeln!(
-                s,
-                "{},{},{:e},{:e},{:e},{:e}",
-                row.speed_mps,
-                m.name,
-                m.eigenvalue[0],
-                m.eigenvalue[1],
-                m.frequency_hz,
-                m.damping_ratio
-            );
-        }
-    }
-    s
+    let header = [
+        "speed_mps",
+        "mode",
+        "re",
+        "im",
+        "frequency_hz",
+        "damping_ratio",
+    ];
+    let rows: Vec<Vec<String>> = r
+        .speeds
+        .iter()
+        .flat_map(|row| {
+            row.modes.iter().map(move |m| {
+                vec![
+                    row.speed_mps.to_string(),
+                    m.name.clone(),
+                    format!("{:e}", m.eigenvalue[0]),
+                    format!("{:e}", m.eigenvalue[1]),
+                    format!("{:e}", m.frequency_hz),
+                    format!("{:e}", m.damping_ratio),
+                ]
+            })
+        })
+        .collect();
+    super::csv::document(&header, rows)
 }
 
 /// The roll-per-steering-torque response, if computed.
 pub fn frf_csv(r: &StabilityReport) -> Option<String> {
-    let rows = r.frequency_response.as_ref()?;
-    let mut s = String::from(
-        "speed_mps,frequency_hz,re_rad_per_nm,im_rad_per_nm,magnitude_rad_per_nm,phase_deg,lag_s\n",
-    );
-    for row in rows {
-        for p in &row.points {
-            let _ = writeln!(
-                s,
-                "{},{},{:e},{:e},{:e},{:.6},{:.6}",
-                row.speed_mps,
-                p.frequency_hz,
-                p.re,
-                p.im,
-                p.magnitude_rad_per_nm,
-                p.phase_deg,
-                p.lag_s
-            );
-        }
-    }
-    Some(s)
+    let frf = r.frequency_response.as_ref()?;
+    let header = [
+        "speed_mps",
+        "frequency_hz",
+        "re_rad_per_nm",
+        "im_rad_per_nm",
+        "magnitude_rad_per_nm",
+        "phase_deg",
+        "lag_s",
+    ];
+    let rows: Vec<Vec<String>> = frf
+        .iter()
+        .flat_map(|row| {
+            row.points.iter().map(move |p| {
+                vec![
+                    row.speed_mps.to_string(),
+                    p.frequency_hz.to_string(),
+                    format!("{:e}", p.re),
+                    format!("{:e}", p.im),
+                    format!("{:e}", p.magnitude_rad_per_nm),
+                    format!("{:.6}", p.phase_deg),
+                    format!("{:.6}", p.lag_s),
+                ]
+            })
+        })
+        .collect();
+    Some(super::csv::document(&header, rows))
 }
 
 /// |φ/τ| against frequency at up to six speeds.
@@ -180,14 +206,18 @@ pub fn wobble_files(r: &StabilityReport) -> Option<(String, String)> {
     if r.wobble.is_empty() {
         return None;
     }
-    let mut c = String::from("speed_mps,frequency_hz,damping_ratio\n");
-    for w in &r.wobble {
-        let _ = writeln!(
-            c,
-            "{},{:e},{:e}",
-            w.speed_mps, w.frequency_hz, w.damping_ratio
-        );
-    }
+    let rows: Vec<Vec<String>> = r
+        .wobble
+        .iter()
+        .map(|w| {
+            vec![
+                w.speed_mps.to_string(),
+                format!("{:e}", w.frequency_hz),
+                format!("{:e}", w.damping_ratio),
+            ]
+        })
+        .collect();
+    let c = super::csv::document(&["speed_mps", "frequency_hz", "damping_ratio"], rows);
     let svg = line_plot(
         &format!("{}: wobble damping", r.vehicle),
         "speed, m/s",
@@ -396,54 +426,71 @@ fn cell(x: Option<f64>) -> String {
     x.map_or_else(String::new, |x| format!("{x:e}"))
 }
 
+/// Columns per wheel of the trim CSV (`<wheel>_…`).
+const TRIM_WHEEL_COLUMNS: [&str; 9] = [
+    "steer_deg",
+    "camber_deg",
+    "inclination_deg",
+    "slip_deg",
+    "fz_n",
+    "fy_n",
+    "fx_n",
+    "mz_nm",
+    "steering_ratio",
+];
+
+/// One row of the trim CSV.
+fn trim_csv_row(r: &TrimReport, t: &TrimRowReport) -> Vec<String> {
+    let e = |x: f64| format!("{x:e}");
+    let mut cells = vec![
+        t.speed_kmh.to_string(),
+        r.radius_m.to_string(),
+        e(t.lateral_accel_mps2),
+        e(t.roll_deg),
+        e(t.steer_torque_nm),
+        e(t.drive_torque_nm),
+        e(t.roll_index),
+        e(t.acceleration_index),
+    ];
+    for w in &t.wheels {
+        // Eq. 7 is defined for steered wheels only, camber for wheels off
+        // the centreline (empty cells).
+        cells.extend([
+            e(w.steer_deg),
+            cell(w.camber_deg),
+            e(w.inclination_deg),
+            e(w.slip_deg),
+            e(w.fz_n),
+            e(w.fy_n),
+            e(w.fx_n),
+            e(w.mz_nm),
+            cell(w.steering_ratio),
+        ]);
+    }
+    cells
+}
+
 /// The steady-circle curve as CSV, one row per trim.
 pub fn trim_csv(r: &TrimReport) -> String {
-    let mut s = String::from(
-        "speed_kmh,radius_m,lateral_accel_mps2,roll_deg,steer_torque_nm,drive_torque_nm,roll_index_nm_per_rad,acceleration_index_nm_s2_per_m",
-    );
+    let mut header: Vec<String> = [
+        "speed_kmh",
+        "radius_m",
+        "lateral_accel_mps2",
+        "roll_deg",
+        "steer_torque_nm",
+        "drive_torque_nm",
+        "roll_index_nm_per_rad",
+        "acceleration_index_nm_s2_per_m",
+    ]
+    .map(String::from)
+    .to_vec();
     if let Some(t) = r.trims.first() {
         for w in &t.wheels {
-            let _ = write!(
-                s,
-                ",{0}_steer_deg,{0}_camber_deg,{0}_inclination_deg,{0}_slip_deg,{0}_fz_n,{0}_fy_n,{0}_fx_n,{0}_mz_nm,{0}_steering_ratio",
-                w.wheel
-            );
+            header.extend(TRIM_WHEEL_COLUMNS.map(|c| format!("{}_{c}", w.wheel)));
         }
     }
-    s.push('\n');
-    for t in &r.trims {
-        let _ = write!(
-            s,
-            "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
-            t.speed_kmh,
-            r.radius_m,
-            t.lateral_accel_mps2,
-            t.roll_deg,
-            t.steer_torque_nm,
-            t.drive_torque_nm,
-            t.roll_index,
-            t.acceleration_index
-        );
-        for w in &t.wheels {
-            // Eq. 7 is defined for steered wheels only, camber for wheels
-            // off the centreline (empty cells).
-            let _ = write!(
-                s,
-                ",{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{}",
-                w.steer_deg,
-                cell(w.camber_deg),
-                w.inclination_deg,
-                w.slip_deg,
-                w.fz_n,
-                w.fy_n,
-                w.fx_n,
-                w.mz_nm,
-                cell(w.steering_ratio),
-            );
-        }
-        s.push('\n');
-    }
-    s
+    let rows = r.trims.iter().map(|t| trim_csv_row(r, t)).collect();
+    document(&header, rows)
 }
 
 /// Steering torque and roll against speed.
@@ -531,20 +578,23 @@ pub fn trim_text(r: &TrimReport) -> String {
 /// The channels of a run as CSV (time rounded to 1e-12 s, `{:e}` else).
 pub fn simulate_csv(r: &SimulateReport) -> String {
     let ch = &r.channels;
-    let mut s = ch.names.join(",");
-    s.push('\n');
-    let rows = ch.columns.first().map_or(0, Vec::len);
-    for i in 0..rows {
-        for (k, c) in ch.columns.iter().enumerate() {
-            if k == 0 {
-                let _ = write!(s, "{}", (c[i] * 1e12).round() / 1e12);
-            } else {
-                let _ = write!(s, ",{:e}", c[i]);
-            }
-        }
-        s.push('\n');
-    }
-    s
+    let n = ch.columns.first().map_or(0, Vec::len);
+    let rows = (0..n)
+        .map(|i| {
+            ch.columns
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    if k == 0 {
+                        ((c[i] * 1e12).round() / 1e12).to_string()
+                    } else {
+                        format!("{:e}", c[i])
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    document(&ch.names, rows)
 }
 
 /// Roll and steer against time.
