@@ -1,7 +1,7 @@
 //! `trike taguchi analyze` reports as text, JSON and a main-effects SVG.
 
-use super::xml_escape;
 use crate::cmd_taguchi::{AnalyzeArgs, ResponseReport};
+use crate::plot::{EffectsPanel, EffectsRow, effects_plot};
 use crate::sheet::delimiter_name;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -395,109 +395,27 @@ pub fn render_json(
     })
 }
 
+/// Main-effects plot: for each response a row of panels, one per factor,
 /// mean SN against level on a y scale shared by the row.
 pub fn render_svg(a: &AnalyzeArgs, arr: &OrthogonalArray, reports: &[ResponseReport]) -> String {
-    const PANEL_W: f64 = 140.0;
-    const PANEL_H: f64 = 160.0;
-    const LEFT: f64 = 70.0;
-    const TOP: f64 = 40.0;
-    const ROW_H: f64 = PANEL_H + 70.0;
-    let nf = reports.first().map_or(0, |r| r.sn_table.factors.len());
-    let width = LEFT + PANEL_W * nf as f64 + 20.0;
-    let height = TOP + ROW_H * reports.len() as f64;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\" font-size=\"11\">"
-    );
-    let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
-    let _ = writeln!(
-        s,
-        "<text x=\"{LEFT}\" y=\"20\" font-size=\"13\">Main effects: mean SN ({}) on {}</text>",
-        xml_escape(a.sn.label()),
-        xml_escape(&arr.name())
-    );
-    for (ri, r) in reports.iter().enumerate() {
-        let y0 = TOP + ROW_H * ri as f64;
-        let all = r
-            .sn_table
-            .factors
-            .iter()
-            .flat_map(|f| f.level_means.iter().copied());
-        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-        let pad = ((hi - lo) * 0.1).max(1e-9);
-        let (lo, hi) = (lo - pad, hi + pad);
-        let ypix = |v: f64| y0 + 20.0 + (hi - v) / (hi - lo) * (PANEL_H - 20.0);
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{}</text>",
-            y0 + 12.0,
-            xml_escape(&r.name)
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{hi:.3}</text>",
-            ypix(hi) + 4.0
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{lo:.3}</text>",
-            ypix(lo) + 4.0
-        );
-        let gm = ypix(r.sn_table.grand_mean);
-        let _ = writeln!(
-            s,
-            "<line x1=\"{LEFT}\" y1=\"{gm:.1}\" x2=\"{:.1}\" y2=\"{gm:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>",
-            LEFT + PANEL_W * nf as f64
-        );
-        for (fi, f) in r.sn_table.factors.iter().enumerate() {
-            let x0 = LEFT + PANEL_W * fi as f64;
-            let _ = writeln!(
-                s,
-                "<rect x=\"{x0:.1}\" y=\"{:.1}\" width=\"{PANEL_W}\" height=\"{:.1}\" fill=\"none\" stroke=\"#ccc\"/>",
-                y0 + 20.0,
-                PANEL_H - 20.0
-            );
-            let n = f.level_means.len();
-            let xpix = |l: usize| x0 + 20.0 + (PANEL_W - 40.0) * l as f64 / (n.max(2) - 1) as f64;
-            let pts: Vec<String> = f
-                .level_means
+    let rows: Vec<EffectsRow> = reports
+        .iter()
+        .map(|r| EffectsRow {
+            name: r.name.clone(),
+            panels: r
+                .sn_table
+                .factors
                 .iter()
-                .enumerate()
-                .map(|(l, &m)| format!("{:.1},{:.1}", xpix(l), ypix(m)))
-                .collect();
-            let _ = writeln!(
-                s,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"#1f5fa8\" stroke-width=\"2\"/>",
-                pts.join(" ")
-            );
-            for (l, &m) in f.level_means.iter().enumerate() {
-                let _ = writeln!(
-                    s,
-                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"#1f5fa8\"/>",
-                    xpix(l),
-                    ypix(m)
-                );
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
-                    xpix(l),
-                    y0 + PANEL_H + 14.0,
-                    l + 1
-                );
-            }
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} (rank {})</text>",
-                x0 + PANEL_W / 2.0,
-                y0 + PANEL_H + 30.0,
-                xml_escape(&f.name),
-                f.rank
-            );
-        }
-    }
-    let _ = writeln!(s, "</svg>");
-    s
+                .map(|f| EffectsPanel {
+                    label: format!("{} (rank {})", f.name, f.rank),
+                    level_means: f.level_means.clone(),
+                })
+                .collect(),
+            reference: r.sn_table.grand_mean,
+        })
+        .collect();
+    effects_plot(
+        &format!("Main effects: mean SN ({}) on {}", a.sn.label(), arr.name()),
+        &rows,
+    )
 }
