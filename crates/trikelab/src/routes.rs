@@ -9,6 +9,7 @@
 //! No physics lives here: the rider, the routes and the indexes are
 //! `trike_dynamics`'s ([`trike_dynamics::rider`], [`trike_dynamics::route`]).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use trike_dynamics::model::{Model, ModelSpec};
@@ -541,41 +542,32 @@ pub fn drive_with(
         hold_time_constant_s: 1.0,
         max_drive_torque_nm: 500.0,
     };
-    let n = speeds_mps.len();
-    let mut out: Vec<Option<Result<RouteRun, String>>> = (0..n).map(|_| None).collect();
-    let nt = threads.min(n).max(1);
-    std::thread::scope(|sc| {
-        let handles: Vec<_> = (0..nt)
-            .map(|k| {
-                let (schedule, opts) = (&schedule, &opts);
-                sc.spawn(move || {
-                    (k..n)
-                        .step_by(nt)
-                        .map(|i| {
-                            let v = speeds_mps[i];
-                            let r = run_route(&vehicle.model, &setup.route, schedule, v, opts)
-                                .map_err(|e| {
-                                    format!("{} at {:.1} km/h: {e}", setup.route.name, v * 3.6)
-                                });
-                            (i, r)
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for h in handles {
-            // A panicked worker leaves its slots empty (reported below).
-            if let Ok(rs) = h.join() {
-                for (i, r) in rs {
-                    out[i] = Some(r);
-                }
-            }
-        }
-    });
-    Ok(out
-        .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err("a worker thread panicked".into())))
-        .collect())
+    let one = |v: f64| -> Result<RouteRun, String> {
+        // A panic inside one run is that run's error; the others go on.
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_route(&vehicle.model, &setup.route, &schedule, v, &opts)
+        }))
+        .map_err(|p| {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            format!("the run panicked: {what}")
+        })
+        .and_then(|r| r.map_err(|e| e.to_string()))
+        .map_err(|e| format!("{} at {:.1} km/h: {e}", setup.route.name, v * 3.6))
+    };
+    let nt = threads.min(speeds_mps.len()).max(1);
+    if nt == 1 {
+        return Ok(speeds_mps.iter().map(|&v| one(v)).collect());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(nt)
+        .build()
+        .map_err(|e| format!("cannot start {nt} threads: {e}"))?;
+    // `collect` keeps speed order whatever thread ran which speed.
+    Ok(pool.install(|| speeds_mps.par_iter().map(|&v| one(v)).collect()))
 }
 
 /// What a route kind reports, for text headers.

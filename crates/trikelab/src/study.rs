@@ -902,12 +902,19 @@ pub fn run_shard(
     let total = todo.len();
     let finished = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<String>();
-    std::thread::scope(|sc| {
-        for _ in 0..threads.clamp(1, total.max(1)) {
+    let workers = threads.clamp(1, total.max(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .build()
+        .map_err(|e| format!("cannot start {workers} threads: {e}"))?;
+    // Workers take trials from a shared counter and journal each as it
+    // finishes; this thread writes their progress lines meanwhile.
+    pool.in_place_scope(|sc| {
+        for _ in 0..workers {
             let tx = tx.clone();
             let (next, failed, finished, journal, jpath, todo) =
                 (&next, &failed, &finished, &journal, &jpath, &todo);
-            sc.spawn(move || {
+            sc.spawn(move |_| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     let Some(&k) = todo.get(i) else { break };

@@ -381,11 +381,10 @@ pub fn histories(study: &Study, r: &StudyReport, dir: &Path) -> Vec<History> {
             .join("trials")
             .join(format!("optimum_{}.toml", r.optimum));
         // The base and the optimum side by side, one thread each.
-        let (base, opt) = std::thread::scope(|sc| {
-            let b = sc.spawn(|| run(&study.vehicle_text, &study.vehicle_file));
-            let o = opt_text.as_ref().ok().and_then(|t| run(t, &opt_path));
-            (b.join().ok().flatten(), o)
-        });
+        let (base, opt) = rayon::join(
+            || run(&study.vehicle_text, &study.vehicle_file),
+            || opt_text.as_ref().ok().and_then(|t| run(t, &opt_path)),
+        );
         if let (Some(b), Some(o)) = (base, opt) {
             out.push((resp.name.clone(), kmh, b, o));
         }
