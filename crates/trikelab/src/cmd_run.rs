@@ -75,8 +75,7 @@ fn one(
             .push(("Kinematics".into(), crate::kin::render_text(&k))),
         Err(e) => r.problems.push(format!("kinematics: {e}")),
     }
-    match crate::springs::size_springs(
-        v.spec(),
+    match v.springs(
         (1.0, 2.0),
         &trike_suspension::sizing::SizingOptions::exact(),
     ) {
@@ -84,6 +83,9 @@ fn one(
             "Springs and dampers".into(),
             crate::springs::render_text(&s),
         )),
+        Err(crate::ApiError::Analysis { message, .. }) => {
+            r.problems.push(format!("springs: {message}"))
+        }
         Err(e) => r.problems.push(format!("springs: {e}")),
     }
     let f = file.display().to_string();

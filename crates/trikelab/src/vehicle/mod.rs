@@ -31,6 +31,7 @@
 
 pub mod moves;
 mod routes;
+mod springs;
 
 pub use moves::Move;
 
