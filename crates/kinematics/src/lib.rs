@@ -48,6 +48,7 @@
 //!   iterations; failures are typed ([`solve::SolveError`]) and name the pose.
 //! * Pure functions: no I/O, no global state, deterministic.
 
+pub mod analysis;
 pub mod clearance;
 pub mod linkage;
 mod lu;
