@@ -88,7 +88,7 @@ pub struct KinematicsArgs {
     /// Also run a sweep and write it as CSV (one file per section into
     /// `--out`, or to standard output).
     #[arg(long, value_enum)]
-    pub sweep: Option<crate::kin::SweepKind>,
+    pub sweep: Option<crate::vehicle::kinematics::SweepKind>,
     /// Directory for the sweep CSV files (`<vehicle>_<section>_<sweep>.csv`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -249,8 +249,8 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     match cli.command {
         Command::Check(a) => check_cmd(&a, out, err),
         Command::Springs(a) => springs_cmd(&a, out, err),
-        Command::Kinematics(a) => kinematics_cmd(&a, out, err),
-        Command::Sensitivity(a) => sensitivity_cmd(&a, out, err),
+        Command::Kinematics(a) => crate::cmd_kinematics::kinematics(&a, out, err),
+        Command::Sensitivity(a) => crate::cmd_kinematics::sensitivity(&a, out, err),
         Command::Taguchi(a) => crate::cmd_taguchi::run(&a, out, err),
         Command::Atlas(a) => crate::cmd_topology::run_atlas(&a, out, err),
         Command::Synthesize(a) => crate::cmd_topology::run_synthesize(&a, out, err),
@@ -309,222 +309,6 @@ fn springs_cmd(a: &SpringsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32
     0
 }
 
-/// `--travel`, `--steer` and `--roll` set the ranges of a sweep: given
-/// without `--sweep` (or to `trike sensitivity`) they would be ignored.
-fn ranges_without_sweep(a: &KinematicsArgs, cmd: &str, err: &mut dyn Write) -> bool {
-    let given = a.travel.is_some() || a.steer.is_some() || a.roll.is_some();
-    if given && (a.sweep.is_none() || cmd == "sensitivity") {
-        let _ = writeln!(
-            err,
-            "error: --travel, --steer and --roll set the ranges of `trike kinematics --sweep KIND`; {cmd} without a sweep does not use them"
-        );
-        return true;
-    }
-    false
-}
-
-fn kinematics_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    if ranges_without_sweep(a, "kinematics", err) {
-        return EXIT_USAGE;
-    }
-    let Some(v) = load_vehicle(&a.file, err) else {
-        return EXIT_INVALID;
-    };
-    if let Some(kind) = a.sweep {
-        return kinematics_sweep(&v, kind, a, out, err);
-    }
-    if a.clearance {
-        let rows = crate::kin::clearances(&v);
-        let text = || {
-            let mut t = String::from("Clearance over the travel × handlebar envelope (mm)\n");
-            for r in &rows {
-                match r.min_found_mm {
-                    Some(d) => t.push_str(&format!(
-                        "  {} – {}: min {d:.1} (required {:.1}) at {}, travel {:+.1} mm, {} poses: {}\n",
-                        r.parts[0],
-                        r.parts[1],
-                        r.min_required_mm,
-                        match (r.at_handlebar_deg, r.at_rack_mm) {
-                            (_, Some(x)) => format!("rack {x:+.1} mm"),
-                            (h, None) => format!("handlebar {:+.1}°", h.unwrap_or(0.0)),
-                        },
-                        r.at_travel_mm,
-                        r.poses,
-                        r.verdict
-                    )),
-                    None => t.push_str(&format!("  {} – {}: not computed: {}\n", r.parts[0], r.parts[1], r.verdict)),
-                }
-            }
-            t
-        };
-        if emit(a.format, out, err, text, &rows).is_err() {
-            return EXIT_INVALID;
-        }
-        let bad = rows.iter().any(|r| r.verdict != "ok");
-        return if bad { EXIT_INVALID } else { 0 };
-    }
-    let r = match crate::kin::analyse(&v) {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = writeln!(err, "{}: error: {e}", a.file.display());
-            return EXIT_INVALID;
-        }
-    };
-    let written = emit(a.format, out, err, || crate::kin::render_text(&r), &r);
-    if written.is_err() {
-        return EXIT_INVALID;
-    }
-    0
-}
-
-fn sensitivity_cmd(a: &KinematicsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    if ranges_without_sweep(a, "sensitivity", err) {
-        return EXIT_USAGE;
-    }
-    let Some(v) = load_vehicle(&a.file, err) else {
-        return EXIT_INVALID;
-    };
-    let mut reports = Vec::new();
-    for s in v.sections() {
-        if s.links.is_empty() {
-            continue;
-        }
-        match crate::kin::sensitivity(s) {
-            Ok(r) => reports.push(r),
-            Err(e) => {
-                let _ = writeln!(err, "{}: error: {e}", a.file.display());
-                return EXIT_INVALID;
-            }
-        }
-    }
-    let written = emit(
-        a.format,
-        out,
-        err,
-        || reports.iter().map(crate::kin::render_sensitivity).collect(),
-        &reports,
-    );
-    if written.is_err() {
-        return EXIT_INVALID;
-    }
-    0
-}
-
-fn kinematics_sweep(
-    v: &spec::Vehicle,
-    kind: crate::kin::SweepKind,
-    a: &KinematicsArgs,
-    out: &mut dyn Write,
-    err: &mut dyn Write,
-) -> i32 {
-    let mut code = 0;
-    let mut ran = 0;
-    let mut skipped = Vec::new();
-    for s in v.sections() {
-        if s.links.is_empty() {
-            continue;
-        }
-        let ranges = crate::kin::SweepRanges {
-            travel_m: a.travel,
-            steer: a.steer.clone(),
-            roll_deg: a.roll,
-            rear_contact_m: v.rear.wheels.first().map(|w| {
-                let c = w.design_contact_m();
-                [c.x, c.y]
-            }),
-        };
-        let rows = match crate::kin::run_sweep_with(s, kind, &ranges) {
-            Ok(r) => r,
-            Err(e) => {
-                skipped.push(e);
-                continue;
-            }
-        };
-        ran += 1;
-        let limited = rows
-            .iter()
-            .filter(|r| !r.limit_violations.is_empty())
-            .count();
-        if limited > 0 {
-            let _ = writeln!(
-                err,
-                "{}: [{}] {limited} of {} poses exceed a joint motion limit (see the `limits` column)",
-                a.file.display(),
-                s.id.key(),
-                rows.len()
-            );
-        }
-        let beyond = rows.iter().filter(|r| !r.beyond_stroke.is_empty()).count();
-        if beyond > 0 {
-            let _ = writeln!(
-                err,
-                "{}: [{}] warning: {beyond} of {} poses lie beyond the stroke (see the `beyond_stroke` column)",
-                a.file.display(),
-                s.id.key(),
-                rows.len()
-            );
-        }
-        // A pose beyond the stroke that does not assemble is a warning; a
-        // pose within it that fails (after the step was subdivided) is an error.
-        let failed = rows
-            .iter()
-            .filter(|r| r.error.is_some() && r.beyond_stroke.is_empty())
-            .count();
-        if failed > 0 {
-            let _ = writeln!(
-                err,
-                "{}: [{}] {failed} of {} poses failed (recorded in the CSV)",
-                a.file.display(),
-                s.id.key(),
-                rows.len()
-            );
-            code = EXIT_INVALID;
-        }
-        let csv = crate::kin::sweep_csv(s, &rows);
-        match &a.out {
-            Some(dir) => {
-                let kind_name = format!("{kind:?}").to_lowercase();
-                let path = dir.join(format!("{}_{}_{kind_name}.csv", v.name, s.id.key()));
-                if let Err(e) =
-                    std::fs::create_dir_all(dir).and_then(|_| std::fs::write(&path, csv))
-                {
-                    let _ = writeln!(err, "{}: cannot write: {e}", path.display());
-                    return EXIT_INVALID;
-                }
-                let _ = writeln!(out, "wrote {} ({} poses)", path.display(), rows.len());
-                let rear_x = v
-                    .rear
-                    .wheels
-                    .first()
-                    .map_or(0.0, |w| w.design_contact_m().x);
-                for (suffix, svg) in crate::kin::sweep_plots(s, kind, &rows, rear_x) {
-                    let p = dir.join(format!(
-                        "{}_{}_{kind_name}_{suffix}.svg",
-                        v.name,
-                        s.id.key()
-                    ));
-                    if let Err(e) = std::fs::write(&p, svg) {
-                        let _ = writeln!(err, "{}: cannot write: {e}", p.display());
-                        return EXIT_INVALID;
-                    }
-                    let _ = writeln!(out, "wrote {}", p.display());
-                }
-            }
-            None => {
-                let _ = writeln!(out, "# section {}", s.id.key());
-                let _ = out.write_all(csv.as_bytes());
-            }
-        }
-    }
-    if ran == 0 {
-        for e in skipped {
-            let _ = writeln!(err, "{}: {e}", a.file.display());
-        }
-        return EXIT_INVALID;
-    }
-    code
-}
-
 /// Runs `trike ARGS…` in-process and returns (exit code, stdout, stderr);
 /// for tests and for programs that embed the CLI.
 pub fn run_args(args: &[&str]) -> (i32, String, String) {
@@ -555,7 +339,7 @@ fn load_vehicle(file: &std::path::Path, err: &mut dyn Write) -> Option<spec::Veh
 }
 
 /// Writes a report as text (rendered on demand) or JSON.
-fn emit<T: serde::Serialize>(
+pub(crate) fn emit<T: serde::Serialize>(
     format: Format,
     out: &mut dyn Write,
     err: &mut dyn Write,

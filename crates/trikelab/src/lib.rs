@@ -27,6 +27,7 @@
 pub mod check;
 pub mod cli;
 pub mod cmd_dynamics;
+pub mod cmd_kinematics;
 pub mod cmd_route;
 pub mod cmd_run;
 pub mod cmd_study;
@@ -36,6 +37,7 @@ pub mod dynamics;
 pub mod kin;
 pub mod lower;
 pub mod plot;
+pub mod render;
 #[cfg(test)]
 mod robustness;
 pub mod routes;

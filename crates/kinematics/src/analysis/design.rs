@@ -108,6 +108,8 @@ pub struct RollCentres {
 pub struct VelocityRatio {
     /// Element.
     pub element: String,
+    /// Whether the element is a spring (a damper otherwise).
+    pub spring: bool,
     /// Wheel velocity over compression velocity.
     pub ratio: f64,
 }
@@ -405,6 +407,7 @@ fn velocity_ratios(at: &At<'_>) -> Vec<VelocityRatio> {
                 if dl.abs() > 1e-12 {
                     out.push(VelocityRatio {
                         element: e.name.clone(),
+                        spring: e.spring,
                         ratio: -1.0 / dl,
                     });
                 }

@@ -16,7 +16,7 @@
 //! file's own numbers, in the file's units, and validate the result like any
 //! file), and the lowerings into the domain crates, each built the first
 //! time an analysis needs it and kept for the next: the kinematic
-//! [`Setup`](crate::kin::Setup) of each section, and the dynamics model on
+//! [`Rig`](trike_kinematics::analysis::Rig) of each section, and the dynamics model on
 //! tires and on rolling contact.
 //!
 //! ## Invariants
@@ -29,6 +29,7 @@
 //! * Methods never print, never read other files than those the vehicle
 //!   file names (tire coefficient sets), and return typed errors.
 
+pub mod kinematics;
 pub mod moves;
 
 pub use moves::Move;
@@ -116,6 +117,7 @@ pub struct Vehicle {
     spec: Arc<spec::Vehicle>,
     dynamics_as_file: Cached<Dynamics>,
     dynamics_rolling: Cached<Dynamics>,
+    rigs: [Cached<trike_kinematics::analysis::Rig>; 2],
 }
 
 impl Clone for Vehicle {
@@ -134,6 +136,7 @@ impl Vehicle {
             spec,
             dynamics_as_file: OnceLock::new(),
             dynamics_rolling: OnceLock::new(),
+            rigs: [OnceLock::new(), OnceLock::new()],
         }
     }
 
