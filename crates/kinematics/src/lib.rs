@@ -9,7 +9,15 @@
 //! velocities and accelerations of a solved pose follow from the driven
 //! Jacobian factorised along the solve plan's blocks and the closed-form
 //! velocity-product terms of every equation ([`motion`]); wheel and
-//! steering geometry is measured on the result ([`metrics`]).
+//! steering geometry is measured on the result ([`metrics`]); the
+//! distance between collision shapes on bodies of a pose is measured with
+//! parry3d ([`clearance`]). A whole mechanism — a linkage with its
+//! steering, wheel travels, joint limits, stroke, spring markers and
+//! hardpoints ([`analysis::Mechanism`]) — is analysed by [`analysis`]: the
+//! design-position geometry, rates, instant and roll centres, velocity
+//! ratios and full lock ([`analysis::design`]), sweeps ([`analysis::sweep`]),
+//! sensitivities to every hardpoint coordinate ([`analysis::sensitivity`]),
+//! and envelopes over travel × steer ([`analysis::envelope`]).
 //!
 //! ```
 //! use nalgebra::{Point3, Unit, Vector3};
@@ -38,7 +46,8 @@
 //!
 //! ## Not in this crate
 //! Forces, masses, springs as elements (a spring is two markers whose
-//! distance is measured), TOML and files, printing.
+//! distance is measured), TOML and files, serde, report units (results are
+//! SI: m, rad), printing.
 //!
 //! ## Invariants
 //! * Every body's frame coincides with the global frame in the design
@@ -46,7 +55,11 @@
 //! * A returned pose satisfies every closure equation and driver within the
 //!   solver tolerance (1e-10 by default) and reports its residual and
 //!   iterations; failures are typed ([`solve::SolveError`]) and name the pose.
-//! * Pure functions: no I/O, no global state, deterministic.
+//! * Pure functions: no I/O, no global state, deterministic (sweeps solve
+//!   outwards from the design position in a fixed order).
+//! * A [`analysis::Rig`] has as many driven coordinates as the numeric
+//!   mobility of its reduced linkage; analyses fail with a typed
+//!   [`analysis::AnalysisError`] naming the mechanism, pose or element.
 
 pub mod analysis;
 pub mod clearance;

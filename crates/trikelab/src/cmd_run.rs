@@ -6,7 +6,7 @@
 //! research and optimised): every route figure plots them together.
 //!
 //! Glue only: each section is the library call of its command
-//! (`check::summarize`, `kin::analyse`, `springs::size_springs`, the
+//! (`check::summarize`, `Vehicle::kinematics`, `springs::size_springs`, the
 //! stability analysis of `trike eigen`, `routes::drive`), rendered.
 
 use crate::plot::{Series, line_plot};
@@ -63,26 +63,31 @@ fn one(
         problems: Vec::new(),
         findings: Vec::new(),
     };
-    let v = match crate::spec::load(file) {
+    let vehicle = match crate::Vehicle::load(file) {
         Ok(v) => v,
         Err(e) => {
             r.problems.push(e.to_string());
             return r;
         }
     };
+    let v = vehicle.spec();
     r.name = v.name.clone();
     r.sections.push((
         "Vehicle".into(),
-        crate::check::render_text(&crate::check::summarize(&v)),
+        crate::check::render_text(&crate::check::summarize(v)),
     ));
-    match crate::kin::analyse(&v) {
-        Ok(k) => r
-            .sections
-            .push(("Kinematics".into(), crate::kin::render_text(&k))),
-        Err(e) => r.problems.push(format!("kinematics: {e}")),
+    match vehicle.kinematics() {
+        Ok(k) => r.sections.push((
+            "Kinematics".into(),
+            crate::render::kinematics::render_text(&k),
+        )),
+        Err(e) => r.problems.push(format!(
+            "kinematics: {}",
+            crate::vehicle::kinematics::message(&e)
+        )),
     }
     match crate::springs::size_springs(
-        &v,
+        v,
         (1.0, 2.0),
         &trike_suspension::sizing::SizingOptions::exact(),
     ) {
@@ -100,7 +105,7 @@ fn one(
     } else {
         r.problems.push(format!("stability: {err}"));
     }
-    let veh = match RouteVehicle::from_vehicle(&v) {
+    let veh = match RouteVehicle::from_vehicle(v) {
         Ok(x) => x,
         Err(e) => {
             r.problems.push(format!("routes: {e}"));

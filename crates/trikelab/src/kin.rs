@@ -209,29 +209,58 @@ pub fn mobility_check(s: &Section) -> Vec<MobilityProblem> {
         Ok(m) => m,
         Err(e) => return whole(format!("[{key}] mechanism: {e}")),
     };
-    let rank = |d: &[Driver]| driven_rank(&linkage, d, &design);
-    let Ok(base) = rank(&[]) else {
+    let Ok(base) = driven_rank(&linkage, &[], &design) else {
         return whole(format!(
             "[{key}] mechanism: the closure Jacobian is not finite"
         ));
     };
-    let mut drivers: Vec<Driver> = Vec::new();
-    let mut out = Vec::new();
-    let try_add = |d: Driver, drivers: &mut Vec<Driver>| -> bool {
-        let mut trial = drivers.clone();
+    let mut r = Ranker {
+        linkage: &linkage,
+        design,
+        base,
+        drivers: Vec::new(),
+    };
+    let mut out = missing_freedoms(s, &mut r);
+    let intended = r.drivers.len();
+    if mobility > intended {
+        extra_freedoms(key, &mut r, (mobility, intended), &mut out);
+    }
+    out
+}
+
+/// Drivers added one at a time, each kept when it raises the rank of the
+/// driven Jacobian at the design position.
+struct Ranker<'a> {
+    linkage: &'a Linkage,
+    design: Pose,
+    base: usize,
+    drivers: Vec<Driver>,
+}
+
+impl Ranker<'_> {
+    fn try_add(&mut self, d: Driver) -> bool {
+        let mut trial = self.drivers.clone();
         trial.push(d);
-        match rank(&trial) {
-            Ok(r) if r > base + drivers.len() => {
-                *drivers = trial;
+        match driven_rank(self.linkage, &trial, &self.design) {
+            Ok(r) if r > self.base + self.drivers.len() => {
+                self.drivers = trial;
                 true
             }
             _ => false,
         }
-    };
-    let angle_or_slide = |j| Driver::design_of(&linkage, j);
+    }
+}
+
+/// The freedoms the roles imply that the mechanism locks (steering, the
+/// travel of each suspended wheel); the `[[limits]]` joints are added as
+/// intended freedoms.
+fn missing_freedoms(s: &Section, r: &mut Ranker<'_>) -> Vec<MobilityProblem> {
+    let key = s.id.key();
+    let linkage = r.linkage;
+    let mut out = Vec::new();
     if let Some(st) = &s.steering
         && let Some(j) = linkage.joint(&st.joint)
-        && !try_add(angle_or_slide(j), &mut drivers)
+        && !r.try_add(Driver::design_of(linkage, j))
     {
         out.push(MobilityProblem {
             at: MobilityAt::Steering,
@@ -260,7 +289,7 @@ pub fn mobility_check(s: &Section) -> Vec<MobilityProblem> {
             point: w.center_m,
             z_m: w.center_m.z,
         };
-        if !try_add(d, &mut drivers) {
+        if !r.try_add(d) {
             out.push(MobilityProblem {
                 at: MobilityAt::Wheel(w.name.clone()),
                 message: format!(
@@ -277,102 +306,122 @@ pub fn mobility_check(s: &Section) -> Vec<MobilityProblem> {
                 JointKind::Revolute | JointKind::Prismatic
             )
         {
-            let _ = try_add(angle_or_slide(j), &mut drivers);
+            let _ = r.try_add(Driver::design_of(linkage, j));
         }
     }
-    let intended = drivers.len();
-    if mobility > intended {
-        let extra = mobility - intended;
-        let mut named = 0;
-        // Name the extra freedoms by the joints that move in them: slides of
-        // cylindrical and prismatic joints first (a pivot made cylindrical
-        // frees its slide), then joint angles.
-        let slides = linkage
-            .joints
-            .iter()
-            .enumerate()
-            .filter(|(_, j)| matches!(j.kind, JointKind::Cylindrical | JointKind::Prismatic));
-        let angles = linkage
-            .joints
-            .iter()
-            .enumerate()
-            .filter(|(_, j)| matches!(j.kind, JointKind::Cylindrical | JointKind::Revolute));
-        let candidates = slides
-            .map(|(k, j)| (k, j, true))
-            .chain(angles.map(|(k, j)| (k, j, false)));
-        for (k, jt, slide) in candidates {
-            if named == extra {
-                break;
-            }
-            let joint = trike_kinematics::linkage::JointId(k);
-            let (what, d) = if slide {
-                (
-                    "slides",
-                    Driver::JointSlide {
-                        joint,
-                        travel_m: 0.0,
-                    },
-                )
-            } else {
-                (
-                    "turns",
-                    Driver::JointAngle {
-                        joint,
-                        angle_rad: 0.0,
-                    },
-                )
-            };
-            if try_add(d, &mut drivers) {
-                named += 1;
-                out.push(extra_problem(key, &jt.name, what, extra));
-            }
+    out
+}
+
+/// Names the `mobility − intended` extra freedoms: by the joints that move
+/// in them (slides of cylindrical and prismatic joints first — a pivot made
+/// cylindrical frees its slide — then joint angles), then by the links whose
+/// own motion is free, then as a count.
+fn extra_freedoms(
+    key: &str,
+    r: &mut Ranker<'_>,
+    (mobility, intended): (usize, usize),
+    out: &mut Vec<MobilityProblem>,
+) {
+    let extra = mobility - intended;
+    let mut named = 0;
+    let joints = &r.linkage.joints;
+    let slides = joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| matches!(j.kind, JointKind::Cylindrical | JointKind::Prismatic));
+    let angles = joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| matches!(j.kind, JointKind::Cylindrical | JointKind::Revolute));
+    let candidates: Vec<(usize, String, bool)> = slides
+        .map(|(k, j)| (k, j.name.clone(), true))
+        .chain(angles.map(|(k, j)| (k, j.name.clone(), false)))
+        .collect();
+    for (k, name, slide) in candidates {
+        if named == extra {
+            break;
         }
-        if named < extra {
-            // Freedoms no lower-pair joint carries (spherical joints only):
-            // name the links whose own motion is free.
-            for (b, name) in linkage.bodies.iter().enumerate().skip(1) {
-                if named == extra {
+        let joint = trike_kinematics::linkage::JointId(k);
+        let (what, d) = if slide {
+            (
+                "slides",
+                Driver::JointSlide {
+                    joint,
+                    travel_m: 0.0,
+                },
+            )
+        } else {
+            (
+                "turns",
+                Driver::JointAngle {
+                    joint,
+                    angle_rad: 0.0,
+                },
+            )
+        };
+        if r.try_add(d) {
+            named += 1;
+            out.push(extra_problem(key, &name, what, extra));
+        }
+    }
+    if named < extra {
+        // Freedoms no lower-pair joint carries (spherical joints only):
+        // name the links whose own motion is free.
+        extra_links(key, r, (mobility, intended), &mut named, out);
+    }
+    if named < extra {
+        out.push(MobilityProblem {
+            at: MobilityAt::Section,
+            message: format!(
+                "[{key}] {} more extra freedom(s) that no single joint or link carries: {mobility} DoF where the roles imply {intended} (steering, one travel per suspended wheel, the [[limits]] joints)",
+                extra - named
+            ),
+        });
+    }
+}
+
+/// Names the links whose own motion is free (a point of the link along
+/// each axis raises the rank).
+fn extra_links(
+    key: &str,
+    r: &mut Ranker<'_>,
+    (mobility, intended): (usize, usize),
+    named: &mut usize,
+    out: &mut Vec<MobilityProblem>,
+) {
+    let extra = mobility - intended;
+    let bodies = r.linkage.bodies.clone();
+    for (b, name) in bodies.iter().enumerate().skip(1) {
+        if *named == extra {
+            break;
+        }
+        let body = trike_kinematics::linkage::BodyId(b);
+        let mut moved = false;
+        for axis in 0..3 {
+            let mut point = nalgebra::Point3::origin();
+            point[axis] = 1.0;
+            let d = Driver::PointHeight {
+                body,
+                point,
+                z_m: point.z,
+            };
+            if r.try_add(d) {
+                moved = true;
+                *named += 1;
+                if *named == extra {
                     break;
                 }
-                let body = trike_kinematics::linkage::BodyId(b);
-                let mut moved = false;
-                for axis in 0..3 {
-                    let mut point = nalgebra::Point3::origin();
-                    point[axis] = 1.0;
-                    let d = Driver::PointHeight {
-                        body,
-                        point,
-                        z_m: point.z,
-                    };
-                    if try_add(d, &mut drivers) {
-                        moved = true;
-                        named += 1;
-                        if named == extra {
-                            break;
-                        }
-                    }
-                }
-                if moved {
-                    out.push(MobilityProblem {
-                        at: MobilityAt::Link(name.clone()),
-                        message: format!(
-                            "[{key}] extra freedom: link `{name}` moves with the steering and every wheel held ({mobility} DoF where the roles imply {intended}: steering, one travel per suspended wheel, the [[limits]] joints)"
-                        ),
-                    });
-                }
             }
         }
-        if named < extra {
+        if moved {
             out.push(MobilityProblem {
-                at: MobilityAt::Section,
+                at: MobilityAt::Link(name.clone()),
                 message: format!(
-                    "[{key}] {} more extra freedom(s) that no single joint or link carries: {mobility} DoF where the roles imply {intended} (steering, one travel per suspended wheel, the [[limits]] joints)",
-                    extra - named
+                    "[{key}] extra freedom: link `{name}` moves with the steering and every wheel held ({mobility} DoF where the roles imply {intended}: steering, one travel per suspended wheel, the [[limits]] joints)"
                 ),
             });
         }
     }
-    out
 }
 
 fn extra_problem(key: &str, joint: &str, what: &str, extra: usize) -> MobilityProblem {

@@ -122,10 +122,16 @@ impl Builder {
             crown_radius_m: 0.0,
         });
         self.hp.wheels.push(Some(b("wheel_center")));
+        self.spring(s, &lower);
+    }
+
+    /// Spring `spring_<s>` from the body to the lower arm `lower`.
+    fn spring(&mut self, s: &str, lower: &str) {
+        let b = |n: &str| format!("{n}_{s}");
         let spring = b("spring");
         for (end, body, at) in [
             ("from", "body".to_string(), b("spring_upper")),
-            ("to", lower, b("spring_lower")),
+            ("to", lower.to_string(), b("spring_lower")),
         ] {
             self.spec.markers.push(MarkerSpec {
                 name: format!("{spring}.{end}"),
