@@ -4,9 +4,7 @@
 //! `--out`.
 
 use crate::plot::{Series, line_plot};
-use crate::routes::{
-    RouteSetup, RouteVehicle, RunReport, drive, read_route, report, setup, vehicle_width_m,
-};
+use crate::routes::{RouteFile, RouteSetup, RunReport, read_route, report, setup, vehicle_width_m};
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -96,6 +94,60 @@ struct Block {
     runs: Vec<Result<RouteRun, String>>,
 }
 
+/// Reads every route file; the exit code and message of the first that
+/// cannot be read.
+fn read_routes(files: &[PathBuf]) -> Result<Vec<(PathBuf, RouteFile)>, String> {
+    files
+        .iter()
+        .map(|f| read_route(f).map(|r| (f.clone(), r)))
+        .collect()
+}
+
+/// One vehicle on every route: its blocks, and whether every run passed.
+/// `Err` is a file that cannot be loaded or a route that cannot be lowered
+/// for it (the command stops); a rider that cannot be designed for a route
+/// is reported and the other routes go on.
+fn drive_vehicle(
+    vf: &Path,
+    routes: &[(PathBuf, RouteFile)],
+    speeds: Option<&[f64]>,
+    err: &mut dyn Write,
+) -> Result<(Vec<Block>, bool), String> {
+    let lowering = |e: crate::ApiError| match e {
+        crate::ApiError::Lowering { file, message, .. } => {
+            format!("{}: error: {message}", file.display())
+        }
+        e => e.to_string(),
+    };
+    let v = crate::Vehicle::load(vf).map_err(lowering)?;
+    let width = vehicle_width_m(&v.route_vehicle().map_err(lowering)?.spec);
+    let mut blocks = Vec::new();
+    let mut ok = true;
+    for (f, rf) in routes {
+        let st = setup(f, rf, width)?;
+        let sp = speeds.map_or_else(|| st.speeds_mps.clone(), <[f64]>::to_vec);
+        let runs = match v.drive(&st, &sp, crate::routes::threads()) {
+            Ok(r) => r,
+            Err(e) => {
+                let m = match e {
+                    crate::ApiError::Analysis { message, .. } => message,
+                    e => e.to_string(),
+                };
+                let _ = writeln!(err, "{}: {m}", vf.display());
+                ok = false;
+                continue;
+            }
+        };
+        ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
+        blocks.push(Block {
+            vehicle: v.name().to_string(),
+            setup: st,
+            runs,
+        });
+    }
+    Ok((blocks, ok))
+}
+
 /// Runs the command (`all`: `trike routes`). Exit 0 when every run
 /// passed, 1 when any failed or could not start, 2 for bad arguments.
 pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
@@ -113,52 +165,38 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
             return crate::cli::EXIT_USAGE;
         }
     };
-    let mut routes = Vec::new();
-    for f in &files {
-        match read_route(f) {
-            Ok(r) => routes.push((f.clone(), r)),
-            Err(e) => {
-                let _ = writeln!(err, "{e}");
-                return crate::cli::EXIT_INVALID;
-            }
+    let routes = match read_routes(&files) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(err, "{e}");
+            return crate::cli::EXIT_INVALID;
         }
-    }
+    };
     let mut blocks = Vec::new();
     let mut ok = true;
     for vf in &a.files {
-        let veh = match RouteVehicle::load(vf) {
-            Ok(v) => v,
+        match drive_vehicle(vf, &routes, speeds.as_deref(), err) {
+            Ok((b, passed)) => {
+                blocks.extend(b);
+                ok &= passed;
+            }
             Err(e) => {
                 let _ = writeln!(err, "{e}");
                 return crate::cli::EXIT_INVALID;
             }
-        };
-        let width = vehicle_width_m(&veh.spec);
-        for (f, rf) in &routes {
-            let st = match setup(f, rf, width) {
-                Ok(s) => s,
-                Err(e) => {
-                    let _ = writeln!(err, "{e}");
-                    return crate::cli::EXIT_INVALID;
-                }
-            };
-            let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
-            let runs = match drive(&veh, &st, &sp) {
-                Ok(r) => r,
-                Err(e) => {
-                    let _ = writeln!(err, "{}: {e}", vf.display());
-                    ok = false;
-                    continue;
-                }
-            };
-            ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
-            blocks.push(Block {
-                vehicle: veh.name.clone(),
-                setup: st,
-                runs,
-            });
         }
     }
+    finish(a, &blocks, ok, out, err)
+}
+
+/// Renders and writes the results; the exit code.
+fn finish(
+    a: &RouteArgs,
+    blocks: &[Block],
+    ok: bool,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> i32 {
     let reports: Vec<RunReport> = blocks
         .iter()
         .flat_map(|b| {
@@ -168,7 +206,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
                 .map(|r| report(&b.vehicle, r))
         })
         .collect();
-    for b in &blocks {
+    for b in blocks {
         for r in &b.runs {
             if let Err(e) = r {
                 let _ = writeln!(err, "{}: error: {e}", b.vehicle);
@@ -176,7 +214,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
         }
     }
     let text = match a.format {
-        RouteFormat::Text => render_text(&blocks),
+        RouteFormat::Text => render_text(blocks),
         RouteFormat::Json => match serde_json::to_string_pretty(&reports) {
             Ok(j) => j + "\n",
             Err(e) => {
@@ -190,7 +228,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
         return crate::cli::EXIT_INVALID;
     }
     if let Some(dir) = &a.out
-        && let Err(e) = write_outputs(dir, &blocks, &reports, out)
+        && let Err(e) = write_outputs(dir, blocks, &reports, out)
     {
         let _ = writeln!(err, "{e}");
         return crate::cli::EXIT_INVALID;
@@ -262,49 +300,72 @@ fn render_text(blocks: &[Block]) -> String {
 }
 
 fn summary_csv(reports: &[RunReport]) -> String {
-    let mut s = String::from(
-        "vehicle,route,speed_kmh,passed,outcome,rms_lateral_error_m,max_lateral_error_m,route_torque_nm,peak_torque_nm,peak_roll_deg,indexes\n",
-    );
-    for r in reports {
+    let header = [
+        "vehicle",
+        "route",
+        "speed_kmh",
+        "passed",
+        "outcome",
+        "rms_lateral_error_m",
+        "max_lateral_error_m",
+        "route_torque_nm",
+        "peak_torque_nm",
+        "peak_roll_deg",
+        "indexes",
+    ];
+    let rows = reports.iter().map(|r| {
         let ix: Vec<String> = r
             .indexes
             .iter()
             .map(|(n, v)| format!("{n}={v:e}"))
             .collect();
-        let _ = writeln!(
-            s,
-            "{},{},{},{},\"{}\",{:e},{:e},{:e},{:e},{:e},\"{}\"",
-            r.vehicle,
-            r.route,
-            r.speed_kmh,
-            r.passed,
-            r.outcome.replace('"', "'"),
-            r.rms_lateral_error_m,
-            r.max_lateral_error_m,
-            r.route_torque_nm,
-            r.peak_torque_nm,
-            r.peak_roll_deg,
-            ix.join(";")
-        );
-    }
-    s
+        vec![
+            r.vehicle.clone(),
+            r.route.clone(),
+            r.speed_kmh.to_string(),
+            r.passed.to_string(),
+            r.outcome.clone(),
+            format!("{:e}", r.rms_lateral_error_m),
+            format!("{:e}", r.max_lateral_error_m),
+            format!("{:e}", r.route_torque_nm),
+            format!("{:e}", r.peak_torque_nm),
+            format!("{:e}", r.peak_roll_deg),
+            ix.join(";"),
+        ]
+    });
+    crate::render::csv::document(&header, rows)
 }
 
 /// The time history of one run as CSV (full precision; units in the
 /// header; angles in degrees).
 pub fn history_csv(run: &RouteRun) -> String {
     let nw = run.samples.first().map_or(0, |s| s.wheel_steer_rad.len());
-    let mut s = String::from(
-        "t_s,s_m,x_m,y_m,yaw_deg,lateral_error_m,heading_error_deg,roll_deg,roll_rate_degps,yaw_rate_degps,speed_mps,steer_torque_nm,drive_torque_nm,lateral_accel_mps2",
-    );
+    let mut header: Vec<String> = [
+        "t_s",
+        "s_m",
+        "x_m",
+        "y_m",
+        "yaw_deg",
+        "lateral_error_m",
+        "heading_error_deg",
+        "roll_deg",
+        "roll_rate_degps",
+        "yaw_rate_degps",
+        "speed_mps",
+        "steer_torque_nm",
+        "drive_torque_nm",
+        "lateral_accel_mps2",
+    ]
+    .iter()
+    .map(|h| h.to_string())
+    .collect();
     for w in 0..nw {
-        let _ = write!(s, ",steer_{w}_deg,slip_{w}_deg");
+        header.push(format!("steer_{w}_deg"));
+        header.push(format!("slip_{w}_deg"));
     }
-    s.push('\n');
-    for x in &run.samples {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+    let deg = |v: &[f64], w: usize| v.get(w).copied().unwrap_or(f64::NAN).to_degrees();
+    let rows = run.samples.iter().map(|x| {
+        let mut row: Vec<String> = [
             x.t_s,
             x.s_m,
             x.x_m,
@@ -318,27 +379,19 @@ pub fn history_csv(run: &RouteRun) -> String {
             x.speed_mps,
             x.steer_torque_nm,
             x.drive_torque_nm,
-            x.lateral_accel_mps2
-        );
+            x.lateral_accel_mps2,
+        ]
+        .iter()
+        .map(f64::to_string)
+        .collect();
         for w in 0..nw {
-            let _ = write!(
-                s,
-                ",{},{}",
-                x.wheel_steer_rad
-                    .get(w)
-                    .copied()
-                    .unwrap_or(f64::NAN)
-                    .to_degrees(),
-                x.wheel_slip_rad
-                    .get(w)
-                    .copied()
-                    .unwrap_or(f64::NAN)
-                    .to_degrees()
-            );
+            row.push(deg(&x.wheel_steer_rad, w).to_string());
+            row.push(deg(&x.wheel_slip_rad, w).to_string());
         }
-        s.push('\n');
-    }
-    s
+        row
+    });
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    crate::render::csv::document(&header, rows)
 }
 
 fn write(path: &Path, text: &str, out: &mut dyn Write) -> Result<(), String> {

@@ -21,7 +21,7 @@
 //!   trials, naming them; the optimum is then confirmed by a trial of its
 //!   own and compared with the prediction.
 
-use crate::routes::{RouteVehicle, drive_with, read_route, report, setup, vehicle_width_m};
+use crate::routes::report;
 use crate::vehicle::Move;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -413,26 +413,10 @@ impl Study {
 
 /// The levels of a run label such as `A1B4C4D4E4` of `study`'s factors.
 pub fn parse_label(study: &Study, label: &str) -> Result<Vec<u8>, String> {
-    let mut rest = label.trim();
-    let mut out = Vec::new();
-    for f in &study.spec.factors {
-        rest = rest
-            .strip_prefix(f.name.as_str())
-            .ok_or_else(|| format!("`{label}`: expected factor `{}` at `{rest}`", f.name))?;
-        let n = rest.chars().take_while(|c| c.is_ascii_digit()).count();
-        let l: u8 = rest[..n]
-            .parse()
-            .map_err(|_| format!("`{label}`: no level after `{}`", f.name))?;
-        if l == 0 || usize::from(l) > f.levels.len() {
-            return Err(format!("`{label}`: factor `{}` has no level {l}", f.name));
-        }
-        out.push(l);
-        rest = &rest[n..];
-    }
-    if !rest.is_empty() {
-        return Err(format!("`{label}`: `{rest}` left over"));
-    }
-    Ok(out)
+    study.design.parse_combination(label).map_err(|e| match e {
+        trike_taguchi::TaguchiError::InvalidArgument(m) => m,
+        e => e.to_string(),
+    })
 }
 
 fn sn_kind(s: &str) -> Result<SnKind, String> {
@@ -673,38 +657,35 @@ fn evaluate_row(
     std::fs::create_dir_all(&tdir).map_err(|e| err(&tdir, format!("cannot create: {e}")))?;
     let path = tdir.join(format!("{:03}_{}{tag}.toml", t.trial, t.label));
     write_atomic(&path, text.as_bytes())?;
-    let v = crate::spec::parse_str(&text, &path).map_err(|e| e.to_string())?;
+    let v = crate::Vehicle::parse_str(&text, &path).map_err(|e| e.to_string())?;
     let sdir = study.file.parent().unwrap_or(Path::new("."));
     let mut kin: Option<serde_json::Value> = None;
-    let mut rv: Option<RouteVehicle> = None;
     for r in &study.spec.responses {
         let obs = match r.kind.as_str() {
             "kinematics" => {
                 if kin.is_none() {
-                    let rep = crate::kin::analyse(&v).map_err(|e| format!("kinematics: {e}"))?;
+                    let rep = v.kinematics().map_err(|e| {
+                        format!("kinematics: {}", crate::vehicle::kinematics::message(&e))
+                    })?;
                     kin = Some(serde_json::to_value(&rep).map_err(|e| e.to_string())?);
                 }
                 let k = kin.as_ref().ok_or("kinematics missing")?;
                 vec![kinematics_figure(k, &r.quantity)?]
             }
             _ => {
-                if rv.is_none() {
-                    rv =
-                        Some(RouteVehicle::from_vehicle(&v).map_err(|e| format!("dynamics: {e}"))?);
-                }
-                let veh = rv.as_ref().ok_or("dynamics missing")?;
                 let rf_path = sdir.join(r.route.as_deref().unwrap_or(Path::new("")));
-                let rf = read_route(&rf_path)?;
-                let st = setup(&rf_path, &rf, vehicle_width_m(&veh.spec))?;
+                let st = v.route(&rf_path).map_err(|e| route_error(&e))?;
                 let speeds: Vec<f64> = match &r.speeds_kmh {
                     Some(s) => s.iter().map(|k| k / 3.6).collect(),
                     None => st.speeds_mps.clone(),
                 };
-                let runs = drive_with(veh, &st, &speeds, threads)?;
+                let runs = v
+                    .drive(&st, &speeds, threads)
+                    .map_err(|e| route_error(&e))?;
                 let mut vals = Vec::new();
                 for run in runs {
                     let run = run?;
-                    let rep = report(&veh.name, &run);
+                    let rep = report(v.name(), &run);
                     if !rep.passed {
                         return Err(format!(
                             "{} at {:.0} km/h did not pass: {}",
@@ -722,6 +703,16 @@ fn evaluate_row(
         t.responses.entry(r.name.clone()).or_default().extend(obs);
     }
     Ok(())
+}
+
+/// A route error as the journal records it: the lowering's own message
+/// (`dynamics: …`) or the run's, without the file prefix of the API.
+fn route_error(e: &crate::ApiError) -> String {
+    match e {
+        crate::ApiError::Lowering { message, .. } => format!("dynamics: {message}"),
+        crate::ApiError::Analysis { message, .. } => message.clone(),
+        e => e.to_string(),
+    }
 }
 
 fn aggregate(v: &[f64], a: Aggregate) -> Vec<f64> {

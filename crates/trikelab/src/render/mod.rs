@@ -1,4 +1,18 @@
-//! Rendering of the library API's reports as text, CSV and SVG for the
-//! command line. Pure functions of the reports.
+//! Rendering: every report of the library API to text, JSON, CSV and SVG.
+//! The analyses return typed reports; the commands pick a format and call
+//! one function here. SVG plots are drawn by [`crate::plot`], the one
+//! plotting layer (docs/decisions/0003-plotting.md).
 
+pub mod csv;
 pub mod kinematics;
+pub mod taguchi;
+pub mod topology;
+
+/// Text escaped for XML and HTML, in element content and in attribute
+/// values alike (`&`, `<`, `>`, `"`).
+pub fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}

@@ -16,8 +16,9 @@
 //! file's own numbers, in the file's units, and validate the result like any
 //! file), and the lowerings into the domain crates, each built the first
 //! time an analysis needs it and kept for the next: the kinematic
-//! [`Rig`](trike_kinematics::analysis::Rig) of each section, and the dynamics model on
-//! tires and on rolling contact.
+//! [`Rig`](trike_kinematics::analysis::Rig) of each section, the dynamics
+//! model on tires and on rolling contact, and the route model the rider
+//! drives.
 //!
 //! ## Invariants
 //! * A `Vehicle` has passed every rule of `docs/schema.md` (it is only made
@@ -31,6 +32,7 @@
 
 pub mod kinematics;
 pub mod moves;
+mod routes;
 
 pub use moves::Move;
 
@@ -118,6 +120,7 @@ pub struct Vehicle {
     dynamics_as_file: Cached<Dynamics>,
     dynamics_rolling: Cached<Dynamics>,
     rigs: [Cached<trike_kinematics::analysis::Rig>; 2],
+    route_vehicle: Cached<crate::routes::RouteVehicle>,
 }
 
 impl Clone for Vehicle {
@@ -137,6 +140,7 @@ impl Vehicle {
             dynamics_as_file: OnceLock::new(),
             dynamics_rolling: OnceLock::new(),
             rigs: [OnceLock::new(), OnceLock::new()],
+            route_vehicle: OnceLock::new(),
         }
     }
 
