@@ -6,7 +6,7 @@
 //! research and optimised): every route figure plots them together.
 //!
 //! Glue only: each section is the library call of its command
-//! (`check::summarize`, `kin::analyse`, `springs::size_springs`, the
+//! (`check::summarize`, `Vehicle::kinematics`, `springs::size_springs`, the
 //! stability analysis of `trike eigen`, `routes::drive`), rendered.
 
 use crate::plot::{Series, line_plot};
@@ -69,11 +69,15 @@ fn one(
     r.name = v.name().to_string();
     r.sections
         .push(("Vehicle".into(), crate::check::render_text(&v.check())));
-    match crate::kin::analyse(v.spec()) {
-        Ok(k) => r
-            .sections
-            .push(("Kinematics".into(), crate::kin::render_text(&k))),
-        Err(e) => r.problems.push(format!("kinematics: {e}")),
+    match v.kinematics() {
+        Ok(k) => r.sections.push((
+            "Kinematics".into(),
+            crate::render::kinematics::render_text(&k),
+        )),
+        Err(e) => r.problems.push(format!(
+            "kinematics: {}",
+            crate::vehicle::kinematics::message(&e)
+        )),
     }
     match v.springs(
         (1.0, 2.0),

@@ -664,8 +664,9 @@ fn evaluate_row(
         let obs = match r.kind.as_str() {
             "kinematics" => {
                 if kin.is_none() {
-                    let rep =
-                        crate::kin::analyse(v.spec()).map_err(|e| format!("kinematics: {e}"))?;
+                    let rep = v.kinematics().map_err(|e| {
+                        format!("kinematics: {}", crate::vehicle::kinematics::message(&e))
+                    })?;
                     kin = Some(serde_json::to_value(&rep).map_err(|e| e.to_string())?);
                 }
                 let k = kin.as_ref().ok_or("kinematics missing")?;

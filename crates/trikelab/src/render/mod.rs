@@ -4,6 +4,7 @@
 //! plotting layer (docs/decisions/0003-plotting.md).
 
 pub mod csv;
+pub mod kinematics;
 pub mod taguchi;
 pub mod topology;
 
