@@ -400,8 +400,10 @@ fn svg_main_effects_plot() {
     let (code, out, err) = analyze(&p, &["--format", "svg"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("<svg") && out.trim_end().ends_with("</svg>"));
-    // Two responses × five factors.
-    assert_eq!(out.matches("<polyline").count(), 10);
+    // Two responses × five factors: one effect line and one grand-mean
+    // line per panel.
+    assert_eq!(out.matches("<polyline").count(), 20);
+    assert_eq!(out.matches("stroke-dasharray=\"4 3\"").count(), 10);
     assert_eq!(out.matches("<circle").count(), 40);
     assert!(out.contains("B (rank 1)"));
 }

@@ -496,7 +496,7 @@ fn check_edit(file: &Path, what: &str, e: &EditFile, fixed: bool) -> Result<(), 
 
 impl EditFile {
     /// The move this edit makes with value `v` (mm, deg or the key's unit);
-    /// [`check_edit`] has made sure the fields its kind needs are set.
+    /// `check_edit` has made sure the fields its kind needs are set.
     pub fn to_move(&self, v: f64) -> Result<Move, String> {
         match self.kind.as_str() {
             "move" => Ok(Move::Translate {
