@@ -2,7 +2,7 @@
 //! exit codes (0 success, 1 invalid input, 2 usage error).
 
 use crate::check;
-use crate::spec::{self, SpecError};
+use crate::spec::SpecError;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use miette::{
     Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceSpan,
@@ -268,7 +268,7 @@ fn check_cmd(a: &CheckArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     let Some(v) = load_vehicle(&a.file, err) else {
         return EXIT_INVALID;
     };
-    let s = check::summarize(&v);
+    let s = v.check();
     let written = emit(a.format, out, err, || check::render_text(&s), &s);
     if written.is_err() {
         return EXIT_INVALID;
@@ -285,10 +285,15 @@ fn springs_cmd(a: &SpringsArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32
     } else {
         trike_suspension::sizing::SizingOptions::exact()
     };
-    let r = match crate::springs::size_springs(&v, a.band, &opt) {
+    let r = match v.springs(a.band, &opt) {
         Ok(r) => r,
         Err(e) => {
-            let _ = writeln!(err, "{}: error: {e}", a.file.display());
+            let _ = writeln!(
+                err,
+                "{}: error: {}",
+                a.file.display(),
+                crate::vehicle::kinematics::message(&e)
+            );
             return EXIT_INVALID;
         }
     };
@@ -328,11 +333,17 @@ pub fn run_args(args: &[&str]) -> (i32, String, String) {
 }
 
 /// Loads a vehicle file, reporting every problem to `err`.
-fn load_vehicle(file: &std::path::Path, err: &mut dyn Write) -> Option<spec::Vehicle> {
-    match spec::load(file) {
+/// Loads a vehicle through the library API, reporting every problem of the
+/// file to `err` (located, with hints; JSON when asked for by the caller).
+pub(crate) fn load_vehicle(file: &std::path::Path, err: &mut dyn Write) -> Option<crate::Vehicle> {
+    match crate::Vehicle::load(file) {
         Ok(v) => Some(v),
-        Err(e) => {
+        Err(crate::ApiError::Spec(e)) => {
             report_spec_error(&e, err);
+            None
+        }
+        Err(e) => {
+            let _ = writeln!(err, "{e}");
             None
         }
     }

@@ -3,13 +3,12 @@
 //! ([`Vehicle::kinematics`], [`Vehicle::sweep`], [`Vehicle::clearances`],
 //! [`Vehicle::sensitivity`]) → rendering ([`crate::render::kinematics`]).
 
-use crate::cli::{EXIT_INVALID, EXIT_USAGE, KinematicsArgs, emit, report_spec_error};
+use crate::cli::{EXIT_INVALID, EXIT_USAGE, KinematicsArgs, emit};
 use crate::render::kinematics as render;
 use crate::spec::{Section, SectionId};
 use crate::vehicle::kinematics::{SweepKind, SweepRanges, SweepRow, message};
 use crate::{ApiError, Vehicle};
 use std::io::Write;
-use std::path::Path;
 
 /// `--travel`, `--steer` and `--roll` set the ranges of a sweep: given
 /// without `--sweep` (or to `trike sensitivity`) they would be ignored.
@@ -25,20 +24,7 @@ fn ranges_without_sweep(a: &KinematicsArgs, cmd: &str, err: &mut dyn Write) -> b
     false
 }
 
-/// Loads a vehicle, reporting every problem of the file to `err`.
-fn load(file: &Path, err: &mut dyn Write) -> Option<Vehicle> {
-    match Vehicle::load(file) {
-        Ok(v) => Some(v),
-        Err(ApiError::Spec(e)) => {
-            report_spec_error(&e, err);
-            None
-        }
-        Err(e) => {
-            let _ = writeln!(err, "{e}");
-            None
-        }
-    }
-}
+use crate::cli::load_vehicle as load;
 
 fn failed(a: &KinematicsArgs, e: &ApiError, err: &mut dyn Write) -> i32 {
     let _ = writeln!(err, "{}: error: {}", a.file.display(), message(e));

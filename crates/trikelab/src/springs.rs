@@ -99,6 +99,23 @@ pub fn size_springs(
     band_hz: (f64, f64),
     opt: &SizingOptions,
 ) -> Result<SpringsReport, String> {
+    size_springs_with(v, band_hz, opt, &|s, element| {
+        crate::kin::velocity_ratio_curve(s, element)
+    })
+}
+
+/// The velocity-ratio curve of a section's spring or damper over its
+/// stroke: `(wheel travel m, ratio)` points.
+pub type RatioCurve<'a> = &'a dyn Fn(&Section, &str) -> Result<Vec<(f64, f64)>, String>;
+
+/// [`size_springs`] with the velocity-ratio curves from `curve` (the
+/// library API passes its cached kinematic lowering of each section).
+pub fn size_springs_with(
+    v: &Vehicle,
+    band_hz: (f64, f64),
+    opt: &SizingOptions,
+    curve: RatioCurve<'_>,
+) -> Result<SpringsReport, String> {
     let loads = |case| {
         let (items, contacts) = load_inputs(v, case);
         static_loads(&items, &contacts, v.gravity_mps2).map(|l| (l, contacts))
@@ -120,6 +137,7 @@ pub fn size_springs(
                 &contacts,
                 band_hz,
                 opt,
+                curve,
             ) {
                 Ok(row) => springs.push(row),
                 Err(problem) => problems.push(SpringProblem {
@@ -149,6 +167,7 @@ fn size_one(
     contacts: &[trike_suspension::loads::Contact],
     band_hz: (f64, f64),
     opt: &SizingOptions,
+    curve: RatioCurve<'_>,
 ) -> Result<SpringRow, String> {
     let axle = |l: &StaticLoads| match s.id {
         SectionId::Front => l.front,
@@ -161,7 +180,7 @@ fn size_one(
     // The velocity ratio: the kinematics' curve over the stroke when the
     // linkage gives one; the file's design value takes precedence when typed
     // (and is compared with the computed one in the report).
-    let computed = crate::kin::velocity_ratio_curve(s, &sp.name);
+    let computed = curve(s, &sp.name);
     let (motion_ratio, vr, source) = match (sp.velocity_ratio, &computed) {
         (Some(v), _) => (
             MotionRatio::constant(v).map_err(|e| e.to_string())?,

@@ -16,7 +16,14 @@ impl Vehicle {
         band_hz: (f64, f64),
         opt: &SizingOptions,
     ) -> Result<SpringsReport, ApiError> {
-        crate::springs::size_springs(&self.spec, band_hz, opt).map_err(|message| {
+        let curve = |s: &crate::spec::Section, element: &str| {
+            let rig = self
+                .kinematic_rig(s.id)
+                .map_err(|e| super::kinematics::message(&e))?;
+            trike_kinematics::analysis::envelope::velocity_ratio_curve(&rig, element)
+                .map_err(|e| e.to_string())
+        };
+        crate::springs::size_springs_with(&self.spec, band_hz, opt, &curve).map_err(|message| {
             ApiError::Analysis {
                 file: self.path.clone(),
                 message,
