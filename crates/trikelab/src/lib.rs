@@ -36,6 +36,7 @@ pub mod cmd_topology;
 pub mod dynamics;
 pub mod kin;
 pub mod lower;
+pub mod pipeline;
 pub mod plot;
 pub mod progress;
 pub mod render;
