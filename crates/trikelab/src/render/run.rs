@@ -115,7 +115,7 @@ fn html_route(h: &mut String, rn: &str, runs: &[VehicleRun]) {
         .filter_map(|r| {
             r.routes
                 .iter()
-                .find(|x| &x.0 == rn)
+                .find(|x| x.0 == rn)
                 .map(|x| (r.name.as_str(), &x.1, &x.2))
         })
         .collect();
