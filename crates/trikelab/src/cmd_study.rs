@@ -34,71 +34,6 @@ pub struct StudyArgs {
     pub no_confirm: bool,
 }
 
-/// Progress of a study: a bar with ETA on a terminal (indicatif), plain
-/// lines otherwise; fed one line per finished trial by `run_shard`.
-struct Progress<'a> {
-    bar: Option<indicatif::ProgressBar>,
-    plain: &'a mut dyn Write,
-    pending: Vec<u8>,
-}
-
-impl<'a> Progress<'a> {
-    fn new(total: usize, plain: &'a mut dyn Write) -> Self {
-        use std::io::IsTerminal as _;
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let b = indicatif::ProgressBar::new(total as u64);
-            if let Ok(st) = indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} trials, ETA {eta} {msg}",
-            ) {
-                b.set_style(st);
-            }
-            b
-        });
-        Progress {
-            bar,
-            plain,
-            pending: Vec::new(),
-        }
-    }
-}
-
-impl Write for Progress<'_> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        match &self.bar {
-            None => self.plain.write(buf),
-            Some(b) => {
-                self.pending.extend_from_slice(buf);
-                while let Some(i) = self.pending.iter().position(|c| *c == b'\n') {
-                    let line: Vec<u8> = self.pending.drain(..=i).collect();
-                    let text = String::from_utf8_lossy(&line).trim_end().to_string();
-                    if text.contains("FAILED") {
-                        b.println(&text);
-                    }
-                    b.set_message(
-                        text.split_whitespace()
-                            .take(3)
-                            .collect::<Vec<_>>()
-                            .join(" "),
-                    );
-                    b.inc(1);
-                }
-                Ok(buf.len())
-            }
-        }
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.plain.flush()
-    }
-}
-
-impl Drop for Progress<'_> {
-    fn drop(&mut self) {
-        if let Some(b) = &self.bar {
-            b.finish();
-        }
-    }
-}
-
 fn pending_trials(study: &Study, dir: &Path, shard: usize, shards: usize) -> usize {
     let done = read_journals(dir).unwrap_or_default();
     (0..study.runs())
@@ -160,115 +95,112 @@ fn load_plan(dir: &Path) -> Result<(Plan, Study), String> {
 /// bad arguments.
 pub fn run(a: &StudyArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     let threads = a.threads.unwrap_or_else(crate::routes::threads).max(1);
-    let fail = |err: &mut dyn Write, e: String| {
-        let _ = writeln!(err, "{e}");
-        crate::cli::EXIT_INVALID
+    let r = match (a.target[0].as_str(), a.target.get(1)) {
+        ("plan", Some(file)) => plan_cmd(a, Path::new(file), out),
+        ("run", Some(dir)) => shard_cmd(a, Path::new(dir), threads, out, err),
+        ("merge", Some(dir)) => load_plan(Path::new(dir))
+            .map_err(invalid)
+            .and_then(|(_, study)| Ok(finish(&study, Path::new(dir), a, out, err))),
+        (file, None) => whole_cmd(a, Path::new(file), threads, out, err),
+        (m, Some(_)) => Err((
+            crate::cli::EXIT_USAGE,
+            format!("error: `trike study {m} …`: expected FILE, plan FILE, run DIR or merge DIR"),
+        )),
     };
-    let mode = a.target[0].as_str();
-    match (mode, a.target.get(1)) {
-        ("plan", Some(file)) => {
-            let study = match Study::load(Path::new(file)) {
-                Ok(s) => s,
-                Err(e) => return fail(err, e),
-            };
-            let Some(dir) = &a.out else {
-                let _ = writeln!(err, "error: `trike study plan FILE` needs --out DIR");
-                return crate::cli::EXIT_USAGE;
-            };
-            match plan(&study, dir) {
-                Ok(p) => {
-                    let _ = writeln!(
-                        out,
-                        "planned {} trials of {} in {} (hash {})",
-                        p.trials.len(),
-                        study.spec.name,
-                        dir.display(),
-                        p.hash
-                    );
-                    0
-                }
-                Err(e) => fail(err, e),
-            }
-        }
-        ("run", Some(dir)) => {
-            let dir = PathBuf::from(dir);
-            let (_, study) = match load_plan(&dir) {
-                Ok(x) => x,
-                Err(e) => return fail(err, e),
-            };
-            let (i, n) = match a
-                .shard
-                .as_deref()
-                .map(parse_shard)
-                .unwrap_or_else(shard_from_env)
-            {
-                Ok(x) => x,
-                Err(e) => {
-                    let _ = writeln!(err, "error: {e}");
-                    return crate::cli::EXIT_USAGE;
-                }
-            };
-            let ran = {
-                let mut p = Progress::new(pending_trials(&study, &dir, i, n), err);
-                run_shard(&study, &dir, i, n, threads, &mut p)
-            };
-            match ran {
-                Ok(k) => {
-                    let _ = writeln!(out, "shard {i}/{n}: {k} trials run");
-                    0
-                }
-                Err(e) => fail(err, e),
-            }
-        }
-        ("merge", Some(dir)) => {
-            let dir = PathBuf::from(dir);
-            let (_, study) = match load_plan(&dir) {
-                Ok(x) => x,
-                Err(e) => return fail(err, e),
-            };
-            finish(&study, &dir, a, out, err)
-        }
-        (file, None) => {
-            let study = match Study::load(Path::new(file)) {
-                Ok(s) => s,
-                Err(e) => return fail(err, e),
-            };
-            let dir = a
-                .out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("study_{}", study.spec.name)));
-            if !a.resume {
-                match read_journals(&dir) {
-                    Ok(j) if !j.is_empty() => {
-                        let _ = writeln!(
-                            err,
-                            "{}: already holds {} trials; pass --resume to continue it, or choose another --out",
-                            dir.display(),
-                            j.len()
-                        );
-                        return crate::cli::EXIT_USAGE;
-                    }
-                    Ok(_) => {}
-                    Err(e) => return fail(err, e),
-                }
-            }
-            let ran = {
-                let mut p = Progress::new(pending_trials(&study, &dir, 0, 1), err);
-                run_shard(&study, &dir, 0, 1, threads, &mut p)
-            };
-            if let Err(e) = ran {
-                return fail(err, e);
-            }
-            finish(&study, &dir, a, out, err)
-        }
-        (m, Some(_)) => {
-            let _ = writeln!(
-                err,
-                "error: `trike study {m} …`: expected FILE, plan FILE, run DIR or merge DIR"
-            );
-            crate::cli::EXIT_USAGE
+    match r {
+        Ok(code) => code,
+        Err((code, e)) => {
+            let _ = writeln!(err, "{e}");
+            code
         }
     }
+}
+
+/// An error of a subcommand: exit code and message.
+type Failure = (i32, String);
+
+fn invalid(e: String) -> Failure {
+    (crate::cli::EXIT_INVALID, e)
+}
+
+/// `trike study plan FILE --out DIR`.
+fn plan_cmd(a: &StudyArgs, file: &Path, out: &mut dyn Write) -> Result<i32, Failure> {
+    let study = Study::load(file).map_err(invalid)?;
+    let Some(dir) = &a.out else {
+        return Err((
+            crate::cli::EXIT_USAGE,
+            "error: `trike study plan FILE` needs --out DIR".into(),
+        ));
+    };
+    let p = plan(&study, dir).map_err(invalid)?;
+    let _ = writeln!(
+        out,
+        "planned {} trials of {} in {} (hash {})",
+        p.trials.len(),
+        study.spec.name,
+        dir.display(),
+        p.hash
+    );
+    Ok(0)
+}
+
+/// `trike study run DIR [--shard i/n]`.
+fn shard_cmd(
+    a: &StudyArgs,
+    dir: &Path,
+    threads: usize,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<i32, Failure> {
+    let (_, study) = load_plan(dir).map_err(invalid)?;
+    let (i, n) = a
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .unwrap_or_else(shard_from_env)
+        .map_err(|e| (crate::cli::EXIT_USAGE, format!("error: {e}")))?;
+    let k = {
+        let mut p = crate::progress::LineProgress::new(pending_trials(&study, dir, i, n), err);
+        run_shard(&study, dir, i, n, threads, &mut p)
+    }
+    .map_err(invalid)?;
+    let _ = writeln!(out, "shard {i}/{n}: {k} trials run");
+    Ok(0)
+}
+
+/// `trike study FILE [--out DIR] [--resume]`: every trial here, then the
+/// analysis.
+fn whole_cmd(
+    a: &StudyArgs,
+    file: &Path,
+    threads: usize,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<i32, Failure> {
+    let study = Study::load(file).map_err(invalid)?;
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("study_{}", study.spec.name)));
+    if !a.resume {
+        let j = read_journals(&dir).map_err(invalid)?;
+        if !j.is_empty() {
+            return Err((
+                crate::cli::EXIT_USAGE,
+                format!(
+                    "{}: already holds {} trials; pass --resume to continue it, or choose another --out",
+                    dir.display(),
+                    j.len()
+                ),
+            ));
+        }
+    }
+    {
+        let mut p = crate::progress::LineProgress::new(pending_trials(&study, &dir, 0, 1), err);
+        run_shard(&study, &dir, 0, 1, threads, &mut p)
+    }
+    .map_err(invalid)?;
+    Ok(finish(&study, &dir, a, out, err))
 }
 
 fn finish(
