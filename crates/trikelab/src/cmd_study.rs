@@ -100,7 +100,7 @@ pub fn run(a: &StudyArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
         ("run", Some(dir)) => shard_cmd(a, Path::new(dir), threads, out, err),
         ("merge", Some(dir)) => load_plan(Path::new(dir))
             .map_err(invalid)
-            .and_then(|(_, study)| Ok(finish(&study, Path::new(dir), a, out, err))),
+            .map(|(_, study)| finish(&study, Path::new(dir), a, out, err)),
         (file, None) => whole_cmd(a, Path::new(file), threads, out, err),
         (m, Some(_)) => Err((
             crate::cli::EXIT_USAGE,
