@@ -163,106 +163,116 @@ pub fn render_text(
         let _ = writeln!(s);
         table_text(&mut s, "Response table: means", &r.mean_table);
         let _ = writeln!(s);
-        let _ = writeln!(s, "ANOVA of the SN ratio");
-        let _ = writeln!(
-            s,
-            "{:<10}{:>5}{:>14}{:>14}{:>10}{:>10}{:>14}{:>9}",
-            "Source", "DoF", "SS", "Variance", "F", "p", "Pure SS", "rho %"
-        );
-        for row in &r.anova.rows {
-            let name = if row.pooled {
-                format!("({})", row.name)
-            } else {
-                row.name.clone()
-            };
-            let _ = writeln!(
-                s,
-                "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
-                name,
-                row.dof,
-                row.ss,
-                row.variance,
-                opt_num(row.f, 3),
-                opt_num(row.p, 4),
-                opt_num(row.pure_ss, 5),
-                row.percent
-            );
-        }
-        match r.anova.error {
-            ErrorEstimate::None => {
-                let _ = writeln!(
-                    s,
-                    "{:<10}{:>5}  no error estimate (saturated design; use --pool)",
-                    "Error", 0
-                );
-            }
-            ErrorEstimate::Estimate { ss, dof, variance } => {
-                let _ = writeln!(
-                    s,
-                    "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
-                    "Error",
-                    dof,
-                    ss,
-                    variance,
-                    "",
-                    "",
-                    opt_num(r.anova.error_pure_ss, 5),
-                    r.anova.error_percent
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            "{:<10}{:>5}{:>14.5}",
-            "Total", r.anova.total_dof, r.anova.total_ss
-        );
-        let _ = writeln!(s);
-        let run_text = |run: Option<usize>| {
-            run.map_or_else(
-                || "not a run of the array".to_string(),
-                |i| format!("run {} of the array", i + 1),
-            )
-        };
-        if r.used.is_empty() {
-            let _ = writeln!(
-                s,
-                "No optimum: every factor is pooled into the error, so the model predicts the grand mean at any combination (no setting is shown to be better than another)."
-            );
-        } else {
-            let _ = writeln!(
-                s,
-                "Optimum (max SN): {} ({})",
-                r.optimum.label,
-                run_text(r.optimum.run)
-            );
-        }
-        let _ = writeln!(
-            s,
-            "Prediction uses: {} (pooled factors stay at the grand mean)",
-            if r.used.is_empty() {
-                "- (the grand mean)".to_string()
-            } else {
-                r.used.join(", ")
-            }
-        );
-        prediction_text(&mut s, &r.optimum, a);
-        if let Some(p) = &r.requested {
-            let _ = writeln!(s);
-            let _ = writeln!(s, "Prediction at {} ({})", p.label, run_text(p.run));
-            if let Some(run) = p.run {
-                let _ = writeln!(
-                    s,
-                    "Observed at run {}: SN {:.5} dB, mean {:.5}",
-                    run + 1,
-                    r.sn[run],
-                    r.means[run]
-                );
-            }
-            prediction_text(&mut s, p, a);
-        }
+        anova_text(&mut s, r);
+        predictions_text(&mut s, r, a);
         let _ = writeln!(s);
     }
     s
+}
+
+/// The ANOVA table of the SN ratio.
+fn anova_text(s: &mut String, r: &ResponseReport) {
+    let _ = writeln!(s, "ANOVA of the SN ratio");
+    let _ = writeln!(
+        s,
+        "{:<10}{:>5}{:>14}{:>14}{:>10}{:>10}{:>14}{:>9}",
+        "Source", "DoF", "SS", "Variance", "F", "p", "Pure SS", "rho %"
+    );
+    for row in &r.anova.rows {
+        let name = if row.pooled {
+            format!("({})", row.name)
+        } else {
+            row.name.clone()
+        };
+        let _ = writeln!(
+            s,
+            "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
+            name,
+            row.dof,
+            row.ss,
+            row.variance,
+            opt_num(row.f, 3),
+            opt_num(row.p, 4),
+            opt_num(row.pure_ss, 5),
+            row.percent
+        );
+    }
+    match r.anova.error {
+        ErrorEstimate::None => {
+            let _ = writeln!(
+                s,
+                "{:<10}{:>5}  no error estimate (saturated design; use --pool)",
+                "Error", 0
+            );
+        }
+        ErrorEstimate::Estimate { ss, dof, variance } => {
+            let _ = writeln!(
+                s,
+                "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
+                "Error",
+                dof,
+                ss,
+                variance,
+                "",
+                "",
+                opt_num(r.anova.error_pure_ss, 5),
+                r.anova.error_percent
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "{:<10}{:>5}{:>14.5}",
+        "Total", r.anova.total_dof, r.anova.total_ss
+    );
+    let _ = writeln!(s);
+}
+
+/// The optimum and the predictions asked for, with their intervals.
+fn predictions_text(s: &mut String, r: &ResponseReport, a: &AnalyzeArgs) {
+    let run_text = |run: Option<usize>| {
+        run.map_or_else(
+            || "not a run of the array".to_string(),
+            |i| format!("run {} of the array", i + 1),
+        )
+    };
+    if r.used.is_empty() {
+        let _ = writeln!(
+            s,
+            "No optimum: every factor is pooled into the error, so the model predicts the grand mean at any combination (no setting is shown to be better than another)."
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Optimum (max SN): {} ({})",
+            r.optimum.label,
+            run_text(r.optimum.run)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Prediction uses: {} (pooled factors stay at the grand mean)",
+        if r.used.is_empty() {
+            "- (the grand mean)".to_string()
+        } else {
+            r.used.join(", ")
+        }
+    );
+    prediction_text(s, &r.optimum, a);
+    if let Some(p) = &r.requested {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Prediction at {} ({})", p.label, run_text(p.run));
+        if let Some(run) = p.run {
+            let _ = writeln!(
+                s,
+                "Observed at run {}: SN {:.5} dB, mean {:.5}",
+                run + 1,
+                r.sn[run],
+                r.means[run]
+            );
+        }
+        prediction_text(s, p, a);
+    }
 }
 
 fn table_json(t: &ResponseTable) -> Value {
