@@ -153,87 +153,93 @@ pub fn svg_sheet(items: &[Sketch]) -> String {
     );
     for (i, it) in items.iter().enumerate() {
         let (ox, oy) = ((i % COLS) as f64 * CELL, (i / COLS) as f64 * CELL);
-        let n = it.graph.n();
-        let (cx, cy, rad) = (ox + CELL / 2.0, oy + CELL / 2.0 + 8.0, CELL * 0.36);
-        let pos: Vec<(f64, f64)> = (0..n)
-            .map(|v| {
-                let a = std::f64::consts::TAU * v as f64 / n as f64 - std::f64::consts::FRAC_PI_2;
-                (cx + rad * a.cos(), cy + rad * a.sin())
-            })
-            .collect();
-        let _ = writeln!(
-            s,
-            r#"<g><text x="{:.1}" y="{:.1}">{}</text>"#,
-            ox + 6.0,
-            oy + 14.0,
-            xml_escape(&it.title)
-        );
-        let edges = it.graph.edges();
-        // A joint sits halfway between the two link positions; each link is
-        // the polygon through its joints, so adjacent links share a corner.
-        let joint_at = |a: usize, b: usize| {
-            let (pa, pb) = (pos[a], pos[b]);
-            ((pa.0 + pb.0) / 2.0, (pa.1 + pb.1) / 2.0)
-        };
-        for (v, &pv) in pos.iter().enumerate() {
-            let mut corners: Vec<(f64, f64)> = edges
-                .iter()
-                .filter_map(|&(a, b)| match (a == v, b == v) {
-                    (true, _) => Some(joint_at(a, b)),
-                    (_, true) => Some(joint_at(b, a)),
-                    _ => None,
-                })
-                .collect();
-            corners.sort_by(|p, q| {
-                let ang = |c: &(f64, f64)| (c.1 - pv.1).atan2(c.0 - pv.0);
-                ang(p).total_cmp(&ang(q))
-            });
-            let pts: Vec<String> = corners
-                .iter()
-                .map(|(x, y)| format!("{x:.1},{y:.1}"))
-                .collect();
-            let fill = if corners.len() > 2 { "#dde6f0" } else { "none" };
-            let _ = writeln!(
-                s,
-                r##"<polygon points="{}" fill="{fill}" stroke="#234" stroke-width="2"/>"##,
-                pts.join(" ")
-            );
-            if let Some(l) = it.labels.get(v) {
-                let _ = writeln!(
-                    s,
-                    r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
-                    pv.0,
-                    pv.1 - 6.0,
-                    xml_escape(l)
-                );
-            }
-        }
-        for (k, &(a, b)) in edges.iter().enumerate() {
-            let (mx, my) = joint_at(a, b);
-            let sym = it.joints.get(k).copied().unwrap_or('R');
-            let _ = match sym {
-                'P' => writeln!(
-                    s,
-                    r##"<rect x="{:.1}" y="{:.1}" width="8" height="8" fill="white" stroke="#a20"/>"##,
-                    mx - 4.0,
-                    my - 4.0
-                ),
-                'S' => writeln!(
-                    s,
-                    r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="#a20"/>"##
-                ),
-                'R' => writeln!(
-                    s,
-                    r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="white" stroke="#234"/>"##
-                ),
-                _ => writeln!(
-                    s,
-                    r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="white" stroke="#888" stroke-dasharray="2,1"/>"##
-                ),
-            };
-        }
-        let _ = writeln!(s, "</g>");
+        sketch(&mut s, it, ox, oy, CELL);
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// One chain drawn in the cell at (`ox`, `oy`): links as polygons through
+/// their joints on a circle, joints by kind (R open, S filled, P square).
+fn sketch(s: &mut String, it: &Sketch, ox: f64, oy: f64, cell: f64) {
+    let n = it.graph.n();
+    let (cx, cy, rad) = (ox + cell / 2.0, oy + cell / 2.0 + 8.0, cell * 0.36);
+    let pos: Vec<(f64, f64)> = (0..n)
+        .map(|v| {
+            let a = std::f64::consts::TAU * v as f64 / n as f64 - std::f64::consts::FRAC_PI_2;
+            (cx + rad * a.cos(), cy + rad * a.sin())
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        r#"<g><text x="{:.1}" y="{:.1}">{}</text>"#,
+        ox + 6.0,
+        oy + 14.0,
+        xml_escape(&it.title)
+    );
+    let edges = it.graph.edges();
+    // A joint sits halfway between the two link positions; each link is
+    // the polygon through its joints, so adjacent links share a corner.
+    let joint_at = |a: usize, b: usize| {
+        let (pa, pb) = (pos[a], pos[b]);
+        ((pa.0 + pb.0) / 2.0, (pa.1 + pb.1) / 2.0)
+    };
+    for (v, &pv) in pos.iter().enumerate() {
+        let mut corners: Vec<(f64, f64)> = edges
+            .iter()
+            .filter_map(|&(a, b)| match (a == v, b == v) {
+                (true, _) => Some(joint_at(a, b)),
+                (_, true) => Some(joint_at(b, a)),
+                _ => None,
+            })
+            .collect();
+        corners.sort_by(|p, q| {
+            let ang = |c: &(f64, f64)| (c.1 - pv.1).atan2(c.0 - pv.0);
+            ang(p).total_cmp(&ang(q))
+        });
+        let pts: Vec<String> = corners
+            .iter()
+            .map(|(x, y)| format!("{x:.1},{y:.1}"))
+            .collect();
+        let fill = if corners.len() > 2 { "#dde6f0" } else { "none" };
+        let _ = writeln!(
+            s,
+            r##"<polygon points="{}" fill="{fill}" stroke="#234" stroke-width="2"/>"##,
+            pts.join(" ")
+        );
+        if let Some(l) = it.labels.get(v) {
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+                pv.0,
+                pv.1 - 6.0,
+                xml_escape(l)
+            );
+        }
+    }
+    for (k, &(a, b)) in edges.iter().enumerate() {
+        let (mx, my) = joint_at(a, b);
+        let sym = it.joints.get(k).copied().unwrap_or('R');
+        let _ = match sym {
+            'P' => writeln!(
+                s,
+                r##"<rect x="{:.1}" y="{:.1}" width="8" height="8" fill="white" stroke="#a20"/>"##,
+                mx - 4.0,
+                my - 4.0
+            ),
+            'S' => writeln!(
+                s,
+                r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="#a20"/>"##
+            ),
+            'R' => writeln!(
+                s,
+                r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="white" stroke="#234"/>"##
+            ),
+            _ => writeln!(
+                s,
+                r##"<circle cx="{mx:.1}" cy="{my:.1}" r="4" fill="white" stroke="#888" stroke-dasharray="2,1"/>"##
+            ),
+        };
+    }
+    let _ = writeln!(s, "</g>");
 }
