@@ -1891,6 +1891,51 @@ impl Model {
         Ok(&kin.elem_jac * b)
     }
 
+    /// Generalised force left at rest at `q` (gravity, contact and the force
+    /// elements; one per independent speed): zero at a static equilibrium.
+    pub fn rest_residual(&self, q: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
+        let zero = DVector::zeros(self.n_speeds());
+        let f = self.kane(q, &zero, 1.0)?.1;
+        Ok(f + self.element_forces(q, &zero)?)
+    }
+
+    /// The extra forces `P` (N, pushing the ends apart) of force elements
+    /// `free` that balance the model at rest at `q`: the least-squares
+    /// solution of `Gᵀ P = −F₀`, with `F₀` the [`Model::rest_residual`] and
+    /// `G` the [`Model::element_rates`] of those elements — exact when
+    /// the springs carry every suspension coordinate. Singular values below
+    /// 1e-10 of the largest are dropped (a spring that cannot act on any
+    /// loaded coordinate gets no preload).
+    pub fn balancing_forces(
+        &self,
+        q: &DVector<f64>,
+        free: &[usize],
+    ) -> Result<Vec<f64>, DynamicsError> {
+        if free.is_empty() {
+            return Ok(Vec::new());
+        }
+        let f0 = self.rest_residual(q)?;
+        let g = self.element_rates(q)?;
+        if let Some(&i) = free.iter().find(|&&i| i >= g.nrows()) {
+            return Err(DynamicsError::InvalidOption(format!(
+                "force element {i} of {}",
+                g.nrows()
+            )));
+        }
+        let gt = DMatrix::from_fn(self.n_speeds(), free.len(), |r, c| g[(free[c], r)]);
+        let svd = trike_kinematics::solve::svd_bounded(gt, true, true).ok_or_else(|| {
+            DynamicsError::Singular(
+                "spring preloads: the spring rate matrix is not finite or does not decompose"
+                    .into(),
+            )
+        })?;
+        let smax = svd.singular_values.max();
+        let p = svd
+            .solve(&(-&f0), 1e-10 * smax.max(1e-300))
+            .map_err(|e| DynamicsError::Singular(format!("spring preloads: {e}")))?;
+        Ok(p.iter().copied().collect())
+    }
+
     /// Sets the free length of force element `i` (m, finite and ≥ 0).
     pub fn set_free_length(&mut self, i: usize, free_length_m: f64) -> Result<(), DynamicsError> {
         let n = self.elements.len();

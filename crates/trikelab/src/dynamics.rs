@@ -439,35 +439,18 @@ fn rolling_with_elements(v: &Vehicle) -> Result<(Model, Vec<ElementInfo>, f64), 
     let q0 = m
         .assemble(&nalgebra::DVector::zeros(m.n_coords()))
         .map_err(|e| e.to_string())?;
-    let zero = nalgebra::DVector::zeros(m.n_speeds());
-    let residual = |m: &Model| -> Result<nalgebra::DVector<f64>, String> {
-        let f = m.kane(&q0, &zero, 1.0).map_err(|e| e.to_string())?.1;
-        Ok(f + m.element_forces(&q0, &zero).map_err(|e| e.to_string())?)
-    };
     let free: Vec<usize> = (0..info.len())
         .filter(|&i| info[i].equilibrium_preload && info[i].rate_n_per_m > 0.0)
         .collect();
-    if !free.is_empty() {
-        let f0 = residual(&m)?;
-        let g = m.element_rates(&q0).map_err(|e| e.to_string())?;
-        let gt = nalgebra::DMatrix::from_fn(m.n_speeds(), free.len(), |r, c| g[(free[c], r)]);
-        let svd = trike_kinematics::solve::svd_bounded(gt, true, true).ok_or_else(|| {
-            "spring preloads: the spring rate matrix is not finite or does not decompose"
-                .to_string()
-        })?;
-        let smax = svd.singular_values.max();
-        let p = svd
-            .solve(&(-&f0), 1e-10 * smax.max(1e-300))
-            .map_err(|e| format!("spring preloads: {e}"))?;
-        for (c, &i) in free.iter().enumerate() {
-            let e = &mut info[i];
-            e.design_force_n = p[c];
-            e.free_length_m = e.design_length_m + p[c] / e.rate_n_per_m;
-            m.set_free_length(i, e.free_length_m)
-                .map_err(|e| e.to_string())?;
-        }
+    let p = m.balancing_forces(&q0, &free).map_err(|e| e.to_string())?;
+    for (&i, &pc) in free.iter().zip(&p) {
+        let e = &mut info[i];
+        e.design_force_n = pc;
+        e.free_length_m = e.design_length_m + pc / e.rate_n_per_m;
+        m.set_free_length(i, e.free_length_m)
+            .map_err(|e| e.to_string())?;
     }
-    let left = residual(&m)?.amax();
+    let left = m.rest_residual(&q0).map_err(|e| e.to_string())?.amax();
     Ok((m, info, left))
 }
 
