@@ -29,6 +29,7 @@ pub mod cli;
 #[cfg(test)]
 mod cmd_dynamics_tests;
 pub mod cmd_eigen;
+pub mod cmd_kinematics;
 pub mod cmd_route;
 pub mod cmd_run;
 pub mod cmd_simulate;
@@ -40,6 +41,7 @@ pub mod dyn_args;
 pub mod dynamics;
 pub mod kin;
 pub mod lower;
+pub mod pipeline;
 pub mod plot;
 pub mod progress;
 pub mod render;

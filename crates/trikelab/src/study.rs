@@ -496,7 +496,7 @@ fn check_edit(file: &Path, what: &str, e: &EditFile, fixed: bool) -> Result<(), 
 
 impl EditFile {
     /// The move this edit makes with value `v` (mm, deg or the key's unit);
-    /// [`check_edit`] has made sure the fields its kind needs are set.
+    /// `check_edit` has made sure the fields its kind needs are set.
     pub fn to_move(&self, v: f64) -> Result<Move, String> {
         match self.kind.as_str() {
             "move" => Ok(Move::Translate {
@@ -664,8 +664,9 @@ fn evaluate_row(
         let obs = match r.kind.as_str() {
             "kinematics" => {
                 if kin.is_none() {
-                    let rep =
-                        crate::kin::analyse(v.spec()).map_err(|e| format!("kinematics: {e}"))?;
+                    let rep = v.kinematics().map_err(|e| {
+                        format!("kinematics: {}", crate::vehicle::kinematics::message(&e))
+                    })?;
                     kin = Some(serde_json::to_value(&rep).map_err(|e| e.to_string())?);
                 }
                 let k = kin.as_ref().ok_or("kinematics missing")?;
@@ -902,12 +903,19 @@ pub fn run_shard(
     let total = todo.len();
     let finished = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<String>();
-    std::thread::scope(|sc| {
-        for _ in 0..threads.clamp(1, total.max(1)) {
+    let workers = threads.clamp(1, total.max(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .build()
+        .map_err(|e| format!("cannot start {workers} threads: {e}"))?;
+    // Workers take trials from a shared counter and journal each as it
+    // finishes; this thread writes their progress lines meanwhile.
+    pool.in_place_scope(|sc| {
+        for _ in 0..workers {
             let tx = tx.clone();
             let (next, failed, finished, journal, jpath, todo) =
                 (&next, &failed, &finished, &journal, &jpath, &todo);
-            sc.spawn(move || {
+            sc.spawn(move |_| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     let Some(&k) = todo.get(i) else { break };

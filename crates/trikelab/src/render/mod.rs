@@ -5,6 +5,8 @@
 
 pub mod csv;
 pub mod dynamics;
+pub mod kinematics;
+pub mod run;
 pub mod taguchi;
 pub mod topology;
 

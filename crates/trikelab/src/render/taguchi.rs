@@ -1,7 +1,7 @@
 //! `trike taguchi analyze` reports as text, JSON and a main-effects SVG.
 
-use super::xml_escape;
 use crate::cmd_taguchi::{AnalyzeArgs, ResponseReport};
+use crate::plot::{EffectsPanel, EffectsRow, effects_plot};
 use crate::sheet::delimiter_name;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -163,106 +163,116 @@ pub fn render_text(
         let _ = writeln!(s);
         table_text(&mut s, "Response table: means", &r.mean_table);
         let _ = writeln!(s);
-        let _ = writeln!(s, "ANOVA of the SN ratio");
-        let _ = writeln!(
-            s,
-            "{:<10}{:>5}{:>14}{:>14}{:>10}{:>10}{:>14}{:>9}",
-            "Source", "DoF", "SS", "Variance", "F", "p", "Pure SS", "rho %"
-        );
-        for row in &r.anova.rows {
-            let name = if row.pooled {
-                format!("({})", row.name)
-            } else {
-                row.name.clone()
-            };
-            let _ = writeln!(
-                s,
-                "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
-                name,
-                row.dof,
-                row.ss,
-                row.variance,
-                opt_num(row.f, 3),
-                opt_num(row.p, 4),
-                opt_num(row.pure_ss, 5),
-                row.percent
-            );
-        }
-        match r.anova.error {
-            ErrorEstimate::None => {
-                let _ = writeln!(
-                    s,
-                    "{:<10}{:>5}  no error estimate (saturated design; use --pool)",
-                    "Error", 0
-                );
-            }
-            ErrorEstimate::Estimate { ss, dof, variance } => {
-                let _ = writeln!(
-                    s,
-                    "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
-                    "Error",
-                    dof,
-                    ss,
-                    variance,
-                    "",
-                    "",
-                    opt_num(r.anova.error_pure_ss, 5),
-                    r.anova.error_percent
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            "{:<10}{:>5}{:>14.5}",
-            "Total", r.anova.total_dof, r.anova.total_ss
-        );
-        let _ = writeln!(s);
-        let run_text = |run: Option<usize>| {
-            run.map_or_else(
-                || "not a run of the array".to_string(),
-                |i| format!("run {} of the array", i + 1),
-            )
-        };
-        if r.used.is_empty() {
-            let _ = writeln!(
-                s,
-                "No optimum: every factor is pooled into the error, so the model predicts the grand mean at any combination (no setting is shown to be better than another)."
-            );
-        } else {
-            let _ = writeln!(
-                s,
-                "Optimum (max SN): {} ({})",
-                r.optimum.label,
-                run_text(r.optimum.run)
-            );
-        }
-        let _ = writeln!(
-            s,
-            "Prediction uses: {} (pooled factors stay at the grand mean)",
-            if r.used.is_empty() {
-                "- (the grand mean)".to_string()
-            } else {
-                r.used.join(", ")
-            }
-        );
-        prediction_text(&mut s, &r.optimum, a);
-        if let Some(p) = &r.requested {
-            let _ = writeln!(s);
-            let _ = writeln!(s, "Prediction at {} ({})", p.label, run_text(p.run));
-            if let Some(run) = p.run {
-                let _ = writeln!(
-                    s,
-                    "Observed at run {}: SN {:.5} dB, mean {:.5}",
-                    run + 1,
-                    r.sn[run],
-                    r.means[run]
-                );
-            }
-            prediction_text(&mut s, p, a);
-        }
+        anova_text(&mut s, r);
+        predictions_text(&mut s, r, a);
         let _ = writeln!(s);
     }
     s
+}
+
+/// The ANOVA table of the SN ratio.
+fn anova_text(s: &mut String, r: &ResponseReport) {
+    let _ = writeln!(s, "ANOVA of the SN ratio");
+    let _ = writeln!(
+        s,
+        "{:<10}{:>5}{:>14}{:>14}{:>10}{:>10}{:>14}{:>9}",
+        "Source", "DoF", "SS", "Variance", "F", "p", "Pure SS", "rho %"
+    );
+    for row in &r.anova.rows {
+        let name = if row.pooled {
+            format!("({})", row.name)
+        } else {
+            row.name.clone()
+        };
+        let _ = writeln!(
+            s,
+            "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
+            name,
+            row.dof,
+            row.ss,
+            row.variance,
+            opt_num(row.f, 3),
+            opt_num(row.p, 4),
+            opt_num(row.pure_ss, 5),
+            row.percent
+        );
+    }
+    match r.anova.error {
+        ErrorEstimate::None => {
+            let _ = writeln!(
+                s,
+                "{:<10}{:>5}  no error estimate (saturated design; use --pool)",
+                "Error", 0
+            );
+        }
+        ErrorEstimate::Estimate { ss, dof, variance } => {
+            let _ = writeln!(
+                s,
+                "{:<10}{:>5}{:>14.5}{:>14.5}{:>10}{:>10}{:>14}{:>9.2}",
+                "Error",
+                dof,
+                ss,
+                variance,
+                "",
+                "",
+                opt_num(r.anova.error_pure_ss, 5),
+                r.anova.error_percent
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "{:<10}{:>5}{:>14.5}",
+        "Total", r.anova.total_dof, r.anova.total_ss
+    );
+    let _ = writeln!(s);
+}
+
+/// The optimum and the predictions asked for, with their intervals.
+fn predictions_text(s: &mut String, r: &ResponseReport, a: &AnalyzeArgs) {
+    let run_text = |run: Option<usize>| {
+        run.map_or_else(
+            || "not a run of the array".to_string(),
+            |i| format!("run {} of the array", i + 1),
+        )
+    };
+    if r.used.is_empty() {
+        let _ = writeln!(
+            s,
+            "No optimum: every factor is pooled into the error, so the model predicts the grand mean at any combination (no setting is shown to be better than another)."
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Optimum (max SN): {} ({})",
+            r.optimum.label,
+            run_text(r.optimum.run)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Prediction uses: {} (pooled factors stay at the grand mean)",
+        if r.used.is_empty() {
+            "- (the grand mean)".to_string()
+        } else {
+            r.used.join(", ")
+        }
+    );
+    prediction_text(s, &r.optimum, a);
+    if let Some(p) = &r.requested {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Prediction at {} ({})", p.label, run_text(p.run));
+        if let Some(run) = p.run {
+            let _ = writeln!(
+                s,
+                "Observed at run {}: SN {:.5} dB, mean {:.5}",
+                run + 1,
+                r.sn[run],
+                r.means[run]
+            );
+        }
+        prediction_text(s, p, a);
+    }
 }
 
 fn table_json(t: &ResponseTable) -> Value {
@@ -395,109 +405,27 @@ pub fn render_json(
     })
 }
 
+/// Main-effects plot: for each response a row of panels, one per factor,
 /// mean SN against level on a y scale shared by the row.
 pub fn render_svg(a: &AnalyzeArgs, arr: &OrthogonalArray, reports: &[ResponseReport]) -> String {
-    const PANEL_W: f64 = 140.0;
-    const PANEL_H: f64 = 160.0;
-    const LEFT: f64 = 70.0;
-    const TOP: f64 = 40.0;
-    const ROW_H: f64 = PANEL_H + 70.0;
-    let nf = reports.first().map_or(0, |r| r.sn_table.factors.len());
-    let width = LEFT + PANEL_W * nf as f64 + 20.0;
-    let height = TOP + ROW_H * reports.len() as f64;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\" font-size=\"11\">"
-    );
-    let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
-    let _ = writeln!(
-        s,
-        "<text x=\"{LEFT}\" y=\"20\" font-size=\"13\">Main effects: mean SN ({}) on {}</text>",
-        xml_escape(a.sn.label()),
-        xml_escape(&arr.name())
-    );
-    for (ri, r) in reports.iter().enumerate() {
-        let y0 = TOP + ROW_H * ri as f64;
-        let all = r
-            .sn_table
-            .factors
-            .iter()
-            .flat_map(|f| f.level_means.iter().copied());
-        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-        let pad = ((hi - lo) * 0.1).max(1e-9);
-        let (lo, hi) = (lo - pad, hi + pad);
-        let ypix = |v: f64| y0 + 20.0 + (hi - v) / (hi - lo) * (PANEL_H - 20.0);
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{}</text>",
-            y0 + 12.0,
-            xml_escape(&r.name)
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{hi:.3}</text>",
-            ypix(hi) + 4.0
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"5\" y=\"{:.1}\">{lo:.3}</text>",
-            ypix(lo) + 4.0
-        );
-        let gm = ypix(r.sn_table.grand_mean);
-        let _ = writeln!(
-            s,
-            "<line x1=\"{LEFT}\" y1=\"{gm:.1}\" x2=\"{:.1}\" y2=\"{gm:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>",
-            LEFT + PANEL_W * nf as f64
-        );
-        for (fi, f) in r.sn_table.factors.iter().enumerate() {
-            let x0 = LEFT + PANEL_W * fi as f64;
-            let _ = writeln!(
-                s,
-                "<rect x=\"{x0:.1}\" y=\"{:.1}\" width=\"{PANEL_W}\" height=\"{:.1}\" fill=\"none\" stroke=\"#ccc\"/>",
-                y0 + 20.0,
-                PANEL_H - 20.0
-            );
-            let n = f.level_means.len();
-            let xpix = |l: usize| x0 + 20.0 + (PANEL_W - 40.0) * l as f64 / (n.max(2) - 1) as f64;
-            let pts: Vec<String> = f
-                .level_means
+    let rows: Vec<EffectsRow> = reports
+        .iter()
+        .map(|r| EffectsRow {
+            name: r.name.clone(),
+            panels: r
+                .sn_table
+                .factors
                 .iter()
-                .enumerate()
-                .map(|(l, &m)| format!("{:.1},{:.1}", xpix(l), ypix(m)))
-                .collect();
-            let _ = writeln!(
-                s,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"#1f5fa8\" stroke-width=\"2\"/>",
-                pts.join(" ")
-            );
-            for (l, &m) in f.level_means.iter().enumerate() {
-                let _ = writeln!(
-                    s,
-                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"#1f5fa8\"/>",
-                    xpix(l),
-                    ypix(m)
-                );
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
-                    xpix(l),
-                    y0 + PANEL_H + 14.0,
-                    l + 1
-                );
-            }
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} (rank {})</text>",
-                x0 + PANEL_W / 2.0,
-                y0 + PANEL_H + 30.0,
-                xml_escape(&f.name),
-                f.rank
-            );
-        }
-    }
-    let _ = writeln!(s, "</svg>");
-    s
+                .map(|f| EffectsPanel {
+                    label: format!("{} (rank {})", f.name, f.rank),
+                    level_means: f.level_means.clone(),
+                })
+                .collect(),
+            reference: r.sn_table.grand_mean,
+        })
+        .collect();
+    effects_plot(
+        &format!("Main effects: mean SN ({}) on {}", a.sn.label(), arr.name()),
+        &rows,
+    )
 }

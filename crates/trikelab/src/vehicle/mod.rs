@@ -16,8 +16,9 @@
 //! file's own numbers, in the file's units, and validate the result like any
 //! file), and the lowerings into the domain crates, each built the first
 //! time an analysis needs it and kept for the next: the kinematic
-//! [`Setup`](crate::kin::Setup) of each section, the dynamics model on
-//! tires and on rolling contact, and the route model the rider drives.
+//! [`Rig`](trike_kinematics::analysis::Rig) of each section, the dynamics
+//! model on tires and on rolling contact, and the route model the rider
+//! drives.
 //!
 //! ## Invariants
 //! * A `Vehicle` has passed every rule of `docs/schema.md` (it is only made
@@ -30,8 +31,10 @@
 //!   file names (tire coefficient sets), and return typed errors.
 
 pub mod dynamics;
+pub mod kinematics;
 pub mod moves;
 mod routes;
+mod springs;
 
 pub use moves::Move;
 
@@ -118,6 +121,7 @@ pub struct Vehicle {
     spec: Arc<spec::Vehicle>,
     dynamics_as_file: Cached<Dynamics>,
     dynamics_rolling: Cached<Dynamics>,
+    rigs: [Cached<trike_kinematics::analysis::Rig>; 2],
     route_vehicle: Cached<crate::routes::RouteVehicle>,
 }
 
@@ -137,6 +141,7 @@ impl Vehicle {
             spec,
             dynamics_as_file: OnceLock::new(),
             dynamics_rolling: OnceLock::new(),
+            rigs: [OnceLock::new(), OnceLock::new()],
             route_vehicle: OnceLock::new(),
         }
     }
