@@ -5,6 +5,7 @@
 
 pub mod csv;
 pub mod kinematics;
+pub mod route;
 pub mod run;
 pub mod taguchi;
 pub mod topology;
