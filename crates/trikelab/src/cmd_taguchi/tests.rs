@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use super::*;
 use crate::sheet::detect_delimiter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 const TABLE7: &str = "\
 # Table 7 of the paper: steering torque (N·m) and turning radius (cm)
