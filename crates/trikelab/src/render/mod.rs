@@ -6,6 +6,7 @@
 pub mod csv;
 pub mod dynamics;
 pub mod kinematics;
+pub mod route;
 pub mod run;
 pub mod taguchi;
 pub mod topology;
