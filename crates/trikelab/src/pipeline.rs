@@ -85,13 +85,30 @@ pub fn run_vehicle(
         }
         Err(e) => r.problems.push(format!("springs: {e}")),
     }
-    let f = file.display().to_string();
-    let (code, out, err) = crate::cli::run_args(&["eigen", &f, "--speeds", "0.5:15:0.5"]);
-    if code == 0 {
-        r.sections
-            .push(("Stability of straight running (0.5–15 m/s)".into(), out));
-    } else {
-        r.problems.push(format!("stability: {err}"));
+    // Straight running from 0.5 to 15 m/s in 0.5 m/s steps, as `trike
+    // eigen --speeds 0.5:15:0.5` prints it.
+    let range = crate::dyn_args::SpeedRange {
+        start: 0.5,
+        stop: 15.0,
+        step: 0.5,
+    };
+    let stability = v.stability(&crate::vehicle::dynamics::StabilityOptions {
+        speeds_mps: range.speeds(),
+        scan_start_mps: Some(range.start),
+        rolling: false,
+        frf_hz: None,
+    });
+    match stability {
+        Ok(st) => r.sections.push((
+            "Stability of straight running (0.5–15 m/s)".into(),
+            crate::render::dynamics::eigen_text(&st),
+        )),
+        Err(e) => {
+            let mut msg = Vec::new();
+            crate::dyn_args::report_api_error(&e, &mut msg);
+            r.problems
+                .push(format!("stability: {}", String::from_utf8_lossy(&msg)));
+        }
     }
     let veh = match v.route_vehicle() {
         Ok(x) => x,
