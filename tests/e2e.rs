@@ -1090,6 +1090,104 @@ fn architecture_dependency_table() {
     assert!(seen >= 3);
 }
 
+/// Issue 14: the orchestrator calls the domain crates' analyses and never
+/// reimplements them. Its source (tests excluded) may use only the domain
+/// modules listed in docs/architecture.md ("What the orchestrator may
+/// call"), and contains none of the numerical routines listed there
+/// (matrix decompositions and inverses, eigen solvers, the pose solver's
+/// Newton internals, integrators).
+#[test]
+fn architecture_orchestrator_calls_never_reimplements() {
+    let doc = std::fs::read_to_string(root().join("docs/architecture.md")).unwrap();
+    let section = doc
+        .split("## What the orchestrator may call")
+        .nth(1)
+        .expect("docs/architecture.md has a section `What the orchestrator may call`");
+    let section = section.split("\n## ").next().unwrap_or(section);
+    let mut allowed: Vec<String> = Vec::new();
+    for line in section.lines().filter(|l| l.starts_with("| `trike_")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let krate = cells[1].trim_matches('`');
+        for m in cells[2].split(',').map(|m| m.trim().trim_matches('`')) {
+            allowed.push(format!("{krate}::{m}"));
+        }
+    }
+    let forbidden: Vec<String> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("* forbidden: "))
+        .flat_map(|l| l.split("`, `").map(|p| p.trim_matches('`').to_string()))
+        .collect();
+    assert!(allowed.len() >= 10, "module table not found: {allowed:?}");
+    assert!(
+        forbidden.len() >= 8,
+        "forbidden list not found: {forbidden:?}"
+    );
+    let mut files = Vec::new();
+    let mut stack = vec![root().join("crates/trikelab/src")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let mut problems = Vec::new();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        if name.ends_with("_tests.rs") || name == "robustness.rs" {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        // Unit tests at the end of a file are not the orchestrator's code.
+        let code = text.split("#[cfg(test)]\nmod ").next().unwrap_or(&text);
+        let rel = f.strip_prefix(root()).unwrap().display().to_string();
+        for (n, line) in code.lines().enumerate() {
+            let l = line.trim_start();
+            if l.starts_with("//") {
+                continue;
+            }
+            for pat in &forbidden {
+                if l.contains(pat.as_str()) {
+                    problems.push(format!("{rel}:{}: calls `{pat}`: {l}", n + 1));
+                }
+            }
+            let mut rest = l;
+            while let Some(i) = rest.find("trike_") {
+                let tail = &rest[i..];
+                let path: String = tail
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                    .collect();
+                let segs: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
+                if segs.len() >= 2 {
+                    let module = format!("{}::{}", segs[0], segs[1]);
+                    // A crate-root item (an error type, a function, a
+                    // re-export) is the crate's public face; a module — a
+                    // segment followed by `::` — must be listed.
+                    let is_module = segs[1].chars().next().is_some_and(|c| c.is_lowercase())
+                        && (segs.len() >= 3 || path.ends_with("::"));
+                    if is_module && !allowed.contains(&module) {
+                        problems.push(format!(
+                            "{rel}:{}: uses `{module}`, not in the table of docs/architecture.md",
+                            n + 1
+                        ));
+                    }
+                }
+                rest = &tail[path.len().max(1)..];
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "the orchestrator reaches past the domain crates' analyses:\n{}",
+        problems.join("\n")
+    );
+}
+
 /// Issue 15: `trike simulate` starts from any roll and steer state. The
 /// Whipple benchmark at 5 m/s lies in its self-stable range (4.29–6.02 m/s,
 /// Meijaard et al. 2007), so a start from 3° of roll and −1° of steer
