@@ -12,8 +12,12 @@ use trike_kinematics::solve::{Pose, SolverParams, residuals, solve_pose, sweep_f
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles/research_2f1r.toml");
-    let v = trikelab::spec::load(&path).expect("research config");
-    let st = trikelab::kin::setup(&v.front).expect("setup");
+    // Lowered once through the library API, as every command does.
+    let vehicle = trikelab::Vehicle::load(&path).expect("research config");
+    let st = vehicle
+        .kinematic_rig(trikelab::spec::SectionId::Front)
+        .expect("front rig");
+    let v = vehicle.spec();
     let l = &st.linkage;
     let params = SolverParams::default();
     let lock = v.front.steering.as_ref().map_or(0.4, |s| s.lock_rad);

@@ -18,12 +18,13 @@ use trike_dynamics::path::{Path as RoadPath, Segment};
 use trike_dynamics::rider::RiderWeights;
 use trike_dynamics::route::{Route, RouteKind, RouteOptions, run_route};
 use trike_dynamics::sim::{Integrator, Simulation};
-use trikelab::routes::RouteVehicle;
 
 fn bench(c: &mut Criterion) {
     let full = std::env::args().any(|a| a == "--bench");
     let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles/research_2f1r.toml");
-    let v = RouteVehicle::load(&f).unwrap();
+    // Lowered once through the library API, as `trike route` does.
+    let vehicle = trikelab::Vehicle::load(&f).unwrap();
+    let v = vehicle.route_vehicle().unwrap();
     let speeds: Vec<f64> = [10.0, 20.0, 30.0, 40.0, 50.0]
         .iter()
         .map(|k| k / 3.6)
