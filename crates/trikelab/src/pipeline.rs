@@ -60,6 +60,59 @@ pub fn run_vehicle(
         }
     };
     r.name = v.name().to_string();
+    tables(&v, &mut r);
+    let veh = match v.route_vehicle() {
+        Ok(x) => x,
+        Err(crate::ApiError::Lowering { message, .. }) => {
+            r.problems.push(format!("routes: {message}"));
+            return r;
+        }
+        Err(e) => {
+            r.problems.push(format!("routes: {e}"));
+            return r;
+        }
+    };
+    for (rp, rf) in routes {
+        let st = match setup(rp, rf, vehicle_width_m(&veh.spec)) {
+            Ok(s) => s,
+            Err(e) => {
+                r.problems.push(e);
+                continue;
+            }
+        };
+        let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
+        match v.drive(&st, &sp, crate::routes::threads()) {
+            Ok(runs) => {
+                let mut reps = Vec::new();
+                let mut keep = Vec::new();
+                for run in runs {
+                    match run {
+                        Ok(run) => {
+                            let rep = report(&veh.name, &run);
+                            if !rep.passed {
+                                r.findings.push(format!(
+                                    "{} at {:.0} km/h: {}",
+                                    rep.route, rep.speed_kmh, rep.outcome
+                                ));
+                            }
+                            reps.push(rep);
+                            keep.push(run);
+                        }
+                        Err(e) => r.problems.push(e),
+                    }
+                }
+                r.routes.push((st.route.name.clone(), reps, keep));
+            }
+            Err(crate::ApiError::Analysis { message, .. }) => r.problems.push(message),
+            Err(e) => r.problems.push(e.to_string()),
+        }
+    }
+    r
+}
+
+/// The text sections: the vehicle check, kinematics, springs and dampers,
+/// and the stability of straight running; what fails is a problem.
+fn tables(v: &crate::Vehicle, r: &mut VehicleRun) {
     r.sections
         .push(("Vehicle".into(), crate::check::render_text(&v.check())));
     match v.kinematics() {
@@ -110,51 +163,4 @@ pub fn run_vehicle(
                 .push(format!("stability: {}", String::from_utf8_lossy(&msg)));
         }
     }
-    let veh = match v.route_vehicle() {
-        Ok(x) => x,
-        Err(crate::ApiError::Lowering { message, .. }) => {
-            r.problems.push(format!("routes: {message}"));
-            return r;
-        }
-        Err(e) => {
-            r.problems.push(format!("routes: {e}"));
-            return r;
-        }
-    };
-    for (rp, rf) in routes {
-        let st = match setup(rp, rf, vehicle_width_m(&veh.spec)) {
-            Ok(s) => s,
-            Err(e) => {
-                r.problems.push(e);
-                continue;
-            }
-        };
-        let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
-        match v.drive(&st, &sp, crate::routes::threads()) {
-            Ok(runs) => {
-                let mut reps = Vec::new();
-                let mut keep = Vec::new();
-                for run in runs {
-                    match run {
-                        Ok(run) => {
-                            let rep = report(&veh.name, &run);
-                            if !rep.passed {
-                                r.findings.push(format!(
-                                    "{} at {:.0} km/h: {}",
-                                    rep.route, rep.speed_kmh, rep.outcome
-                                ));
-                            }
-                            reps.push(rep);
-                            keep.push(run);
-                        }
-                        Err(e) => r.problems.push(e),
-                    }
-                }
-                r.routes.push((st.route.name.clone(), reps, keep));
-            }
-            Err(crate::ApiError::Analysis { message, .. }) => r.problems.push(message),
-            Err(e) => r.problems.push(e.to_string()),
-        }
-    }
-    r
 }

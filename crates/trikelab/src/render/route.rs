@@ -199,7 +199,18 @@ pub fn write_outputs(
     let j =
         serde_json::to_string_pretty(reports).map_err(|e| format!("cannot encode JSON: {e}"))?;
     write(&dir.join("summary.json"), &(j + "\n"), out)?;
-    // Per route: torque against speed (Fig. 18 style) and each index.
+    index_figures(dir, blocks, reports, out)?;
+    history_figures(dir, blocks, out)
+}
+
+/// Per route: torque against speed (Fig. 18 style) and each index, every
+/// vehicle in one figure.
+fn index_figures(
+    dir: &Path,
+    blocks: &[Block],
+    reports: &[RunReport],
+    out: &mut dyn Write,
+) -> Result<(), String> {
     let mut route_names: Vec<&str> = blocks.iter().map(|b| b.setup.route.name.as_str()).collect();
     route_names.dedup();
     for rn in route_names {
@@ -244,8 +255,12 @@ pub fn write_outputs(
             write(&dir.join(format!("{rn}_{n}.svg")), &svg, out)?;
         }
     }
-    // Time histories: torque and roll against time per route and speed,
-    // every vehicle in one figure.
+    Ok(())
+}
+
+/// Time histories: torque and roll against time per route and speed,
+/// every vehicle in one figure.
+fn history_figures(dir: &Path, blocks: &[Block], out: &mut dyn Write) -> Result<(), String> {
     let mut keys: Vec<(String, i64)> = blocks
         .iter()
         .flat_map(|b| {
