@@ -465,8 +465,13 @@ proptest! {
         for j in &mut moved.joints { j.at += t; }
         for w in &mut moved.wheels { w.center += t; }
         let (a, b) = (Linkage::new(&base).unwrap(), Linkage::new(&moved).unwrap());
-        let sa = solve_pose(&a, &corner_input(&a, travel, 0.003), &Pose::design(&a), &SolverParams::default(), "a").unwrap();
-        let sb = solve_pose(&b, &corner_input(&b, travel, 0.003), &Pose::design(&b), &SolverParams::default(), "b").unwrap();
+        // Solved to a residual of 1e-13 m: at the default 1e-10 m two
+        // solutions of the same pose differ by up to ~1e-10 m / 0.1 m lever
+        // = 1e-9 rad, the tolerance of the comparison (a CI run found
+        // dx = -0.107, dy = 0.201, travel = -0.0164 just over it).
+        let tight = SolverParams { tolerance: 1e-13, ..SolverParams::default() };
+        let sa = solve_pose(&a, &corner_input(&a, travel, 0.003), &Pose::design(&a), &tight, "a").unwrap();
+        let sb = solve_pose(&b, &corner_input(&b, travel, 0.003), &Pose::design(&b), &tight, "b").unwrap();
         let (ga, gb) = (wheel_geometry(&a, &sa.pose, WheelId(0)), wheel_geometry(&b, &sb.pose, WheelId(0)));
         for (x, y) in [(ga.steer_rad, gb.steer_rad), (ga.camber_rad, gb.camber_rad), (ga.caster_rad, gb.caster_rad), (ga.kpi_rad, gb.kpi_rad)] {
             prop_assert!((x - y).abs() < 1e-9);
