@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod golden;
+mod issue17;
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};

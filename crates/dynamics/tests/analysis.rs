@@ -11,9 +11,8 @@ use trike_dynamics::analysis::{
     steady_circle,
 };
 use trike_dynamics::linear::{Mode, ModeKind, WOBBLE_MIN_HZ, crossings_below, crossings_of};
-use trike_dynamics::model::{Coord, Model, ModelSpec, WheelTire};
+use trike_dynamics::model::{Coord, Model};
 use trike_dynamics::sim::Simulation;
-use trike_dynamics::tire::{LinearTire, TireSet};
 
 /// A table with a weave-band pair (1 Hz, stable above 2.1 m/s), a real
 /// mode turning unstable at 5.3 m/s and an 8 Hz pair turning unstable at
@@ -184,31 +183,9 @@ fn the_benchmark_bicycle_has_the_published_critical_speeds() {
     assert!(frf.response.iter().flatten().all(|z| z.norm().is_finite()));
 }
 
-/// The benchmark bicycle on linear tires of stiffness `s` per unit load.
-fn bicycle_on_tires(s: f64) -> ModelSpec {
-    let tire = TireSet::Linear(LinearTire {
-        cornering_per_rad: s,
-        camber_per_rad: 0.0,
-        longitudinal: s,
-        trail_m: 0.0,
-        relaxation_m: 1.0 / s,
-        radial_n_per_m: 1e4 * s,
-        radial_damping_n_s_per_m: 2.0 * (1e4 * s * 3.0_f64).sqrt(),
-    });
-    let mut spec = common::bicycle();
-    spec.tires = ["front", "rear"]
-        .iter()
-        .map(|w| WheelTire {
-            wheel: (*w).into(),
-            tire: tire.clone(),
-        })
-        .collect();
-    spec
-}
-
 #[test]
 fn a_right_turn_mirrors_a_left_turn() {
-    let spec = bicycle_on_tires(30.0);
+    let spec = common::bicycle_on_tires(30.0);
     let model = Model::new(&spec).unwrap();
     let circle = |r: f64| {
         let opts = CircleOptions {

@@ -7,40 +7,14 @@ mod common;
 
 use nalgebra::DVector;
 use trike_dynamics::linear::{crossings_of, state_space};
-use trike_dynamics::model::{Coord, Model, ModelSpec, WheelTire};
-use trike_dynamics::tire::{LinearTire, TireSet};
+use trike_dynamics::model::{Coord, Model};
 
 const WEAVE: f64 = 4.292_382_536_341_11;
 const CAPSIZE: f64 = 6.024_262_015_388_37;
 
-/// The benchmark bicycle (Meijaard et al. 2007, ISO axes) on linear tires
-/// scaled by `s`: cornering and longitudinal stiffness `s` per unit load,
-/// relaxation length 1/s m, radial stiffness 1e4·s N/m, no camber
-/// stiffness, no trail, knife edges.
-fn bicycle_on_tires(s: f64) -> ModelSpec {
-    let tire = TireSet::Linear(LinearTire {
-        cornering_per_rad: s,
-        camber_per_rad: 0.0,
-        longitudinal: s,
-        trail_m: 0.0,
-        relaxation_m: 1.0 / s,
-        radial_n_per_m: 1e4 * s,
-        radial_damping_n_s_per_m: 2.0 * (1e4 * s * 3.0_f64).sqrt(),
-    });
-    let mut spec = common::bicycle();
-    spec.tires = ["front", "rear"]
-        .iter()
-        .map(|w| WheelTire {
-            wheel: (*w).into(),
-            tire: tire.clone(),
-        })
-        .collect();
-    spec
-}
-
 /// Weave and capsize speeds of the bicycle on tires of stiffness `s`.
 fn critical_speeds(s: f64) -> (f64, f64) {
-    let model = Model::new(&bicycle_on_tires(s)).unwrap();
+    let model = Model::new(&common::bicycle_on_tires(s)).unwrap();
     let q = model
         .static_equilibrium(&DVector::zeros(model.n_coords()))
         .unwrap();
@@ -61,7 +35,7 @@ fn critical_speeds(s: f64) -> (f64, f64) {
 
 #[test]
 fn on_tires_the_model_has_every_rate_as_a_speed_and_a_static_equilibrium() {
-    let model = Model::new(&bicycle_on_tires(100.0)).unwrap();
+    let model = Model::new(&common::bicycle_on_tires(100.0)).unwrap();
     assert!(model.has_tires());
     assert_eq!(model.n_speeds(), model.n_coords());
     assert_eq!(model.n_aux(), 4);
@@ -120,7 +94,7 @@ fn a_gentle_steady_turn_matches_the_linear_steady_turn_relation() {
     use trike_dynamics::trim::{TurnSpec, steady_turn};
     let v = 5.0;
     let rolling = {
-        let mut s = bicycle_on_tires(1.0);
+        let mut s = common::bicycle_on_tires(1.0);
         s.tires.clear();
         Model::new(&s).unwrap()
     };
@@ -128,7 +102,7 @@ fn a_gentle_steady_turn_matches_the_linear_steady_turn_relation() {
     let k = form.stiffness(v);
     let delta_per_phi = -k[(0, 0)] / k[(0, 1)];
     let tau_per_phi = k[(1, 0)] + k[(1, 1)] * delta_per_phi;
-    let model = Model::new(&bicycle_on_tires(3000.0)).unwrap();
+    let model = Model::new(&common::bicycle_on_tires(3000.0)).unwrap();
     let spec = TurnSpec {
         speed_mps: v,
         radius_m: 200.0,
@@ -175,7 +149,7 @@ fn toroidal_tires_lean_further_by_h_over_h_minus_rho() {
         drive_wheel: "rear".into(),
     };
     let roll = |rho: f64| {
-        let mut s = bicycle_on_tires(3000.0);
+        let mut s = common::bicycle_on_tires(3000.0);
         for w in &mut s.linkage.wheels {
             w.crown_radius_m = rho;
         }
@@ -211,7 +185,7 @@ fn the_linearisation_about_a_trim_continues_the_straight_running_one() {
     // equations (no state rate left).
     use trike_dynamics::linear::{state_space, state_space_about_trim};
     use trike_dynamics::trim::{TurnSpec, steady_turn};
-    let model = Model::new(&bicycle_on_tires(20.0)).unwrap();
+    let model = Model::new(&common::bicycle_on_tires(20.0)).unwrap();
     let q = model
         .static_equilibrium(&DVector::zeros(model.n_coords()))
         .unwrap();

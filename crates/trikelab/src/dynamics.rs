@@ -18,12 +18,14 @@
 //! must equal the numeric mobility of the merged linkage.
 
 use crate::spec::{BODY, Vehicle};
+use crate::springs::SpringsReport;
 use trike_dynamics::linear::{BenchmarkForm, benchmark_form};
 use trike_dynamics::model::{
     BodyMass, InternalCoordinate, LengthStops, LineElement, Model, ModelSpec, WheelMass,
 };
 use trike_kinematics::linkage::{JointKind, Linkage, LinkageSpec, Reduced};
 use trike_kinematics::solve::{Driver, Pose, driven_rank, numeric_mobility};
+use trike_suspension::sizing::SizingOptions;
 
 /// The merged linkage of both sections (markers left out).
 pub fn linkage_spec(v: &Vehicle) -> Result<LinkageSpec, String> {
@@ -89,6 +91,38 @@ pub fn wheel_tires(v: &Vehicle) -> Result<Vec<trike_dynamics::model::WheelTire>,
 /// The dynamics model description of a vehicle (rolling contact; the tires
 /// are added by [`model_with_elements_contact`]).
 pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
+    spec_and_elements(v, sizing(v)?.as_ref()).map(|(spec, _)| spec)
+}
+
+/// The spring and damper sizing of §2.5 (1–2 Hz band) that the file's
+/// unsized springs and ratio-only dampers take their rates from; `None`
+/// when every element has its numbers in the file.
+pub fn sizing(v: &Vehicle) -> Result<Option<SpringsReport>, String> {
+    if !needs_sizing(v) {
+        return Ok(None);
+    }
+    crate::springs::size_springs(v, SIZING_BAND_HZ, &SizingOptions::default()).map(Some)
+}
+
+/// The band of the sizing the dynamics lowering uses, Hz.
+pub const SIZING_BAND_HZ: (f64, f64) = (1.0, 2.0);
+
+/// Whether a spring has no rate or a damper only a damping ratio.
+pub fn needs_sizing(v: &Vehicle) -> bool {
+    v.sections().iter().any(|s| {
+        s.springs.iter().any(|sp| sp.rate_n_per_m.is_none())
+            || s.dampers
+                .iter()
+                .any(|d| d.c_n_s_per_m.is_none() && d.damping_ratio.is_some())
+    })
+}
+
+/// [`model_spec`] and the force elements' sources, with the springs sized
+/// by `sized` (from [`sizing`]).
+pub fn spec_and_elements(
+    v: &Vehicle,
+    sized: Option<&SpringsReport>,
+) -> Result<(ModelSpec, Vec<ElementInfo>), String> {
     let linkage = linkage_spec(v)?;
     let lk = Linkage::new(&linkage).map_err(|e| e.to_string())?;
     let design = Pose::design(&lk);
@@ -151,7 +185,7 @@ pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
             diametral_inertia_kgm2: w.diametral_inertia_kgm2,
         })
         .collect();
-    let (forces, _) = force_elements(v)?;
+    let (forces, info) = force_elements_sized(v, sized)?;
     // `[[*.limits]]` on joints that carry an internal coordinate become
     // elastic stops (1e3 N·m/rad, 2 N·m·s/rad while engaged — about
     // ζ = 0.4 on the research co-link's 0.006 kg·m², and soft enough for
@@ -198,7 +232,7 @@ pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
             });
         }
     }
-    Ok(ModelSpec {
+    let spec = ModelSpec {
         linkage,
         masses,
         wheels,
@@ -207,7 +241,8 @@ pub fn model_spec(v: &Vehicle) -> Result<ModelSpec, String> {
         forces,
         tires: Vec::new(),
         joint_stops,
-    })
+    };
+    Ok((spec, info))
 }
 
 /// Rate of a spring's bump and rebound stops, in units of the spring rate.
@@ -247,29 +282,17 @@ pub struct ElementInfo {
 /// is still to be found (no free length, no preload in the file) get their
 /// design length here (zero force) and `equilibrium_preload = true`.
 pub fn force_elements(v: &Vehicle) -> Result<(Vec<LineElement>, Vec<ElementInfo>), String> {
-    let needs_sizing = v.sections().iter().any(|s| {
-        s.springs.iter().any(|sp| sp.rate_n_per_m.is_none())
-            || s.dampers
-                .iter()
-                .any(|d| d.c_n_s_per_m.is_none() && d.damping_ratio.is_some())
-    });
-    let sized = if needs_sizing {
-        Some(crate::springs::size_springs(
-            v,
-            (1.0, 2.0),
-            &trike_suspension::sizing::SizingOptions::default(),
-        )?)
-    } else {
-        None
-    };
-    let row = |name: &str| {
-        sized
-            .as_ref()
-            .and_then(|r| r.springs.iter().find(|x| x.spring == name))
-    };
+    force_elements_sized(v, sizing(v)?.as_ref())
+}
+
+/// [`force_elements`] with the springs sized by `sized` (from [`sizing`]).
+pub fn force_elements_sized(
+    v: &Vehicle,
+    sized: Option<&SpringsReport>,
+) -> Result<(Vec<LineElement>, Vec<ElementInfo>), String> {
+    let row = |name: &str| sized.and_then(|r| r.springs.iter().find(|x| x.spring == name));
     let problem = |name: &str| {
         sized
-            .as_ref()
             .and_then(|r| r.problems.iter().find(|x| x.spring == name))
             .map_or_else(String::new, |p| format!(": {}", p.problem))
     };
@@ -415,27 +438,61 @@ pub fn model_with_elements_contact(
     v: &Vehicle,
     contact: Contact,
 ) -> Result<(Model, Vec<ElementInfo>, f64), String> {
+    lower(v, contact, sizing(v)?.as_ref()).map(|l| (l.model, l.elements, l.residual))
+}
+
+/// A vehicle's dynamics lowering, made once: the model description (rolling
+/// contact, springs at their design length), the model on the asked
+/// contact with the springs preloaded for equilibrium, the elements'
+/// sources and the generalised force left at rest.
+pub struct Lowered {
+    /// The model description (rolling contact, design free lengths).
+    pub spec: ModelSpec,
+    /// The model.
+    pub model: Model,
+    /// Force elements and where their numbers came from.
+    pub elements: Vec<ElementInfo>,
+    /// Largest generalised force left at the design position at rest.
+    pub residual: f64,
+}
+
+/// Lowers `v` for `contact` with the springs sized by `sized` (from
+/// [`sizing`]; [`crate::Vehicle`] sizes them on its cached kinematics).
+/// With tires the springs keep the preloads found with rolling contact.
+pub fn lower(
+    v: &Vehicle,
+    contact: Contact,
+    sized: Option<&SpringsReport>,
+) -> Result<Lowered, String> {
     let tires = match contact {
         Contact::AsFile => wheel_tires(v)?,
         Contact::Rolling => Vec::new(),
     };
-    let (m, info, left) = rolling_with_elements(v)?;
-    if tires.is_empty() {
-        return Ok((m, info, left));
-    }
-    let mut spec = model_spec(v)?;
-    for (e, i) in spec.forces.iter_mut().zip(&info) {
-        e.free_length_m = i.free_length_m;
-    }
-    spec.tires = tires;
-    let m = Model::new(&spec).map_err(|e| e.to_string())?;
-    Ok((m, info, left))
+    let (spec, info) = spec_and_elements(v, sized)?;
+    let (rolling, elements, residual) = rolling_with_elements(&spec, info)?;
+    let model = if tires.is_empty() {
+        rolling
+    } else {
+        let mut on_tires = spec.clone();
+        for (e, i) in on_tires.forces.iter_mut().zip(&elements) {
+            e.free_length_m = i.free_length_m;
+        }
+        on_tires.tires = tires;
+        Model::new(&on_tires).map_err(|e| e.to_string())?
+    };
+    Ok(Lowered {
+        spec,
+        model,
+        elements,
+        residual,
+    })
 }
 
-fn rolling_with_elements(v: &Vehicle) -> Result<(Model, Vec<ElementInfo>, f64), String> {
-    let spec = model_spec(v)?;
-    let (_, mut info) = force_elements(v)?;
-    let mut m = Model::new(&spec).map_err(|e| e.to_string())?;
+fn rolling_with_elements(
+    spec: &ModelSpec,
+    mut info: Vec<ElementInfo>,
+) -> Result<(Model, Vec<ElementInfo>, f64), String> {
+    let mut m = Model::new(spec).map_err(|e| e.to_string())?;
     let q0 = m
         .assemble(&nalgebra::DVector::zeros(m.n_coords()))
         .map_err(|e| e.to_string())?;

@@ -7,7 +7,7 @@
 //! library API asks for them through [`crate::Vehicle`]
 //! ([`crate::vehicle::kinematics`]), which lowers each section once. The
 //! functions at the end of this module ([`analyse`], [`run_sweep_with`],
-//! [`sensitivity`], [`clearances`], [`velocity_ratio_curve`]) are the same
+//! [`sensitivity`], [`velocity_ratio_curve`]) are the same
 //! analyses on a bare [`Vehicle`] or [`Section`], lowering afresh at each
 //! call: for callers that hold no [`crate::Vehicle`].
 
@@ -23,8 +23,8 @@ use trike_kinematics::solve::{Driver, Pose, driven_rank, numeric_mobility};
 
 pub use crate::render::kinematics::{render_sensitivity, render_text, sweep_csv, sweep_plots};
 pub use crate::vehicle::kinematics::{
-    ClearanceRow, InstantCentreRow, KinematicsReport, LockRow, MAX_SWEEP_POSES, RateRow, RatioRow,
-    Role, RollCentre, RollCentreRow, SectionKinematics, SensitivityReport, SideViewRow, SweepKind,
+    InstantCentreRow, KinematicsReport, LockRow, MAX_SWEEP_POSES, RateRow, RatioRow, Role,
+    RollCentre, RollCentreRow, SectionKinematics, SensitivityReport, SideViewRow, SweepKind,
     SweepRanges, SweepRow, WheelRow, steer_report_value,
 };
 pub use trike_kinematics::analysis::steer_label;
@@ -466,12 +466,6 @@ pub fn sensitivity(s: &Section) -> Result<SensitivityReport, String> {
     lowered(s)
         .and_then(|rig| vk::sensitivity_section(Path::new(""), s, &rig))
         .map_err(|e| vk::message(&e))
-}
-
-/// Every `[[clearances]]` pair over its section's envelope (see
-/// [`crate::Vehicle::clearances`]).
-pub fn clearances(v: &Vehicle) -> Vec<ClearanceRow> {
-    vk::clearances_with(v, &lowered)
 }
 
 /// Velocity ratio of a spring or damper (by element name) over parallel

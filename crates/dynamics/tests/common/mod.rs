@@ -1,11 +1,12 @@
 //! The Whipple benchmark bicycle (Meijaard et al. 2007, Table 1) built by
 //! hand in ISO axes — the same numbers as
 //! `configs/vehicles/benchmark_bicycle.toml` — shared by the integration
-//! tests.
+//! tests (and by the `whipple_stability` example).
 #![allow(dead_code)]
 
 use nalgebra::{Matrix3, Point3, Unit, Vector3};
-use trike_dynamics::model::{BodyMass, InternalCoordinate, ModelSpec, WheelMass};
+use trike_dynamics::model::{BodyMass, InternalCoordinate, ModelSpec, WheelMass, WheelTire};
+use trike_dynamics::tire::{LinearTire, TireSet};
 use trike_kinematics::linkage::{JointKind, JointSpec, LinkageSpec, WheelSpec};
 
 /// Inertia tensor with the benchmark's non-zero entries.
@@ -86,4 +87,29 @@ pub fn bicycle() -> ModelSpec {
         tires: vec![],
         joint_stops: vec![],
     }
+}
+
+/// The benchmark bicycle (Meijaard et al. 2007, ISO axes) on linear tires
+/// scaled by `s`: cornering and longitudinal stiffness `s` per unit load,
+/// relaxation length 1/s m, radial stiffness 1e4·s N/m, no camber
+/// stiffness, no trail, knife edges.
+pub fn bicycle_on_tires(s: f64) -> ModelSpec {
+    let tire = TireSet::Linear(LinearTire {
+        cornering_per_rad: s,
+        camber_per_rad: 0.0,
+        longitudinal: s,
+        trail_m: 0.0,
+        relaxation_m: 1.0 / s,
+        radial_n_per_m: 1e4 * s,
+        radial_damping_n_s_per_m: 2.0 * (1e4 * s * 3.0_f64).sqrt(),
+    });
+    let mut spec = bicycle();
+    spec.tires = ["front", "rear"]
+        .iter()
+        .map(|w| WheelTire {
+            wheel: (*w).into(),
+            tire: tire.clone(),
+        })
+        .collect();
+    spec
 }

@@ -216,13 +216,27 @@ impl Vehicle {
             what: "dynamics model".into(),
             message,
         };
-        let spec = crate::dynamics::model_spec(&self.spec).map_err(lowering)?;
+        // Springs the file leaves to be sized take their rates from the
+        // sizing of §2.5 on this vehicle's cached kinematic lowering.
+        let sized = if crate::dynamics::needs_sizing(&self.spec) {
+            let opt = trike_suspension::sizing::SizingOptions::default();
+            let r = self
+                .springs(crate::dynamics::SIZING_BAND_HZ, &opt)
+                .map_err(|e| lowering(kinematics::message(&e)))?;
+            Some(r)
+        } else {
+            None
+        };
         let c = match contact {
             Contact::AsFile => crate::dynamics::Contact::AsFile,
             Contact::Rolling => crate::dynamics::Contact::Rolling,
         };
-        let (model, elements, residual) =
-            crate::dynamics::model_with_elements_contact(&self.spec, c).map_err(lowering)?;
+        let crate::dynamics::Lowered {
+            spec,
+            model,
+            elements,
+            residual,
+        } = crate::dynamics::lower(&self.spec, c, sized.as_ref()).map_err(lowering)?;
         Ok(Dynamics {
             spec,
             model,

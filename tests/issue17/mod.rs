@@ -3,29 +3,13 @@
 //! radii.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+// A module of the e2e test binary (tests/e2e.rs): its helpers are shared.
 
+use super::{root, trike};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use trikelab::spec::{self, Vehicle};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 const RIG: &str = "configs/rigs/double_wishbone_rack.toml";
-
-fn trike(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trike"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn shipped_text(rel: &str) -> String {
     let tires = root().join("configs/tires");
