@@ -10,6 +10,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+/// The `trike` binary's allocator, so that the figures are the command's
+/// (docs/decisions/0004-allocator.md).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;

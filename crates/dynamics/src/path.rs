@@ -8,8 +8,14 @@
 //! Curvature is positive turning left. Arc length `s` runs from 0.
 //!
 //! ## Invariants
-//! * The table is continuous in position and heading; its spacing is at
-//!   most [`TABLE_STEP_M`] (chord error `ds²/8R`: 5e-5 m at R = 1 m).
+//! * The table's spacing is at most [`TABLE_STEP_M`]; between stations
+//!   the path is a cubic Hermite curve ([`Path::at`]), C¹ in position and
+//!   heading with continuous curvature, exact in heading on lines, arcs
+//!   and clothoids.
+//! * [`Path::project`] finds the foot point on that smooth curve (not on
+//!   a chord), so the path-frame errors are smooth functions of the
+//!   position: an error-controlled integration of a rider steering by
+//!   them never meets a corner at a station.
 //! * [`Path::mirrored`] is the exact mirror image (y, heading and
 //!   curvature negated) of the same table: a left-hand and a right-hand
 //!   route differ by nothing else.
@@ -87,6 +93,8 @@ pub struct Path {
     pts: Vec<PathPoint>,
     /// Curvature at `s = j · TABLE_STEP_M` (for constant-time previews).
     kappa: Vec<f64>,
+    /// Heading at `s = j · TABLE_STEP_M`.
+    psi: Vec<f64>,
 }
 
 fn bad(m: String) -> DynamicsError {
@@ -185,11 +193,12 @@ impl Path {
         let mut p = Path {
             pts,
             kappa: Vec::new(),
+            psi: Vec::new(),
         };
         let n = (p.length_m() / TABLE_STEP_M).ceil() as usize + 1;
-        p.kappa = (0..=n)
-            .map(|j| p.at(j as f64 * TABLE_STEP_M).curvature)
-            .collect();
+        let table: Vec<PathPoint> = (0..=n).map(|j| p.at(j as f64 * TABLE_STEP_M)).collect();
+        p.kappa = table.iter().map(|q| q.curvature).collect();
+        p.psi = table.iter().map(|q| q.heading_rad).collect();
         p
     }
 
@@ -218,6 +227,7 @@ impl Path {
                 })
                 .collect(),
             kappa: self.kappa.iter().map(|k| -k).collect(),
+            psi: self.psi.iter().map(|k| -k).collect(),
         }
     }
 
@@ -233,8 +243,13 @@ impl Path {
         }
     }
 
-    /// The path point at arc length `s` (linear between stations; clamped
-    /// to the ends, and beyond the end the path continues straight).
+    /// The path point at arc length `s`: cubic Hermite between stations
+    /// (position with the stations' unit tangents, heading with their
+    /// curvatures as slopes), so position and heading are C¹ in `s` and
+    /// the curvature (the heading's derivative) is continuous. A line or a
+    /// clothoid (heading at most quadratic in `s`) is reproduced exactly in
+    /// heading. Clamped at the start; beyond the end the path continues
+    /// straight.
     pub fn at(&self, s: f64) -> PathPoint {
         let n = self.pts.len();
         if n < 2 {
@@ -253,14 +268,66 @@ impl Path {
         }
         let i = self.index(s);
         let (a, b) = (self.pts[i], self.pts[i + 1]);
-        let t = ((s - a.s_m) / (b.s_m - a.s_m)).clamp(0.0, 1.0);
+        let l = b.s_m - a.s_m;
+        let t = ((s - a.s_m) / l).clamp(0.0, 1.0);
+        let (t2, t3) = (t * t, t * t * t);
+        let (h00, h10, h01, h11) = (
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            t3 - 2.0 * t2 + t,
+            3.0 * t2 - 2.0 * t3,
+            t3 - t2,
+        );
+        let (d00, d10, d11) = (6.0 * (t2 - t), 3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t);
+        let (ca, sa) = (a.heading_rad.cos(), a.heading_rad.sin());
+        let (cb, sb) = (b.heading_rad.cos(), b.heading_rad.sin());
         PathPoint {
             s_m: s,
-            x_m: a.x_m + t * (b.x_m - a.x_m),
-            y_m: a.y_m + t * (b.y_m - a.y_m),
-            heading_rad: a.heading_rad + t * (b.heading_rad - a.heading_rad),
-            curvature: a.curvature + t * (b.curvature - a.curvature),
+            x_m: h00 * a.x_m + h10 * l * ca + h01 * b.x_m + h11 * l * cb,
+            y_m: h00 * a.y_m + h10 * l * sa + h01 * b.y_m + h11 * l * sb,
+            heading_rad: h00 * a.heading_rad
+                + h10 * l * a.curvature
+                + h01 * b.heading_rad
+                + h11 * l * b.curvature,
+            curvature: (d00 * (a.heading_rad - b.heading_rad)) / l
+                + d10 * a.curvature
+                + d11 * b.curvature,
         }
+    }
+
+    /// Heading at `s` from the uniform tables (cubic Hermite with the
+    /// tabled curvatures as slopes; constant beyond the ends).
+    fn heading_uniform(&self, s: f64) -> f64 {
+        let n = self.psi.len();
+        if n == 0 {
+            return 0.0;
+        }
+        if s.is_nan() || s <= 0.0 {
+            return self.psi[0];
+        }
+        let f = s / TABLE_STEP_M;
+        let j = f.floor() as usize;
+        if j + 1 >= n {
+            return self.psi[n - 1];
+        }
+        let t = f - j as f64;
+        let (t2, t3) = (t * t, t * t * t);
+        (2.0 * t3 - 3.0 * t2 + 1.0) * self.psi[j]
+            + (t3 - 2.0 * t2 + t) * TABLE_STEP_M * self.kappa[j]
+            + (3.0 * t2 - 2.0 * t3) * self.psi[j + 1]
+            + (t3 - t2) * TABLE_STEP_M * self.kappa[j + 1]
+    }
+
+    /// Mean curvature over `[s − ds/2, s + ds/2]`, the heading change over
+    /// the interval divided by its length, in constant time: a C¹ function
+    /// of `s` even where the curvature has a corner (a clothoid meeting an
+    /// arc) or a step (a half-cosine shift meeting a line), so that a
+    /// previewing rider's command stays smooth as the preview points pass
+    /// them. `ds` below 1 µm: the curvature at `s`.
+    pub fn mean_curvature(&self, s: f64, ds: f64) -> f64 {
+        if !(ds > 1e-6) {
+            return self.curvature_at(s);
+        }
+        (self.heading_uniform(s + 0.5 * ds) - self.heading_uniform(s - 0.5 * ds)) / ds
     }
 
     /// Curvature at `s` (0 beyond the ends), interpolated in constant
@@ -315,7 +382,23 @@ impl Path {
                 s = last.s_m + along;
             }
         }
-        let p = self.at(s);
+        // The chord's foot refined onto the smooth path: Newton on the
+        // foot condition `(P − c(s)) · t(s) = 0` (its derivative
+        // `−(1 − κ e)`, `e` the lateral distance), a fixed two steps from
+        // within O(ds² κ) of the root, so the station and the errors are
+        // smooth functions of the point, not of the chord it projects on.
+        let mut p = self.at(s);
+        if n >= 2 {
+            for _ in 0..2 {
+                let (c, sn) = (p.heading_rad.cos(), p.heading_rad.sin());
+                let (dx, dy) = (x - p.x_m, y - p.y_m);
+                let along = dx * c + dy * sn;
+                let lateral = -dx * sn + dy * c;
+                let denom = (1.0 - p.curvature * lateral).max(0.1);
+                s = (s + along / denom).max(0.0);
+                p = self.at(s);
+            }
+        }
         let lateral = -(x - p.x_m) * p.heading_rad.sin() + (y - p.y_m) * p.heading_rad.cos();
         Projection {
             point: p,
@@ -394,9 +477,11 @@ mod tests {
         assert!(end.x_m.abs() < 1e-9 && end.y_m.abs() < 1e-9, "{end:?}");
         assert!((end.heading_rad - 2.0 * PI).abs() < 1e-12);
         // A point 1 m outside the circle at a quarter turn.
+        // The smooth path's foot point, not a chord's: exact to the
+        // Hermite interpolation of the circle (O(ds⁴/R³)).
         let q = p.project(r + 1.0, r, 0.5 * PI * r, 3.0);
-        assert!((q.lateral_m + 1.0).abs() < 1e-5, "{q:?}");
-        assert!((q.point.s_m - 0.5 * PI * r).abs() < 1e-3);
+        assert!((q.lateral_m + 1.0).abs() < 1e-9, "{q:?}");
+        assert!((q.point.s_m - 0.5 * PI * r).abs() < 1e-9, "{q:?}");
         assert!((q.point.curvature - 1.0 / r).abs() < 1e-12);
     }
 
@@ -460,6 +545,77 @@ mod tests {
             (end.x_m - x).abs() < 1e-9 && (end.y_m - y).abs() < 1e-9,
             "{end:?} vs {x} {y}"
         );
+    }
+
+    #[test]
+    fn between_stations_a_clothoid_keeps_its_closed_form_heading() {
+        // Heading 0.005 s², curvature 0.01 s: quadratic and linear in s,
+        // which the Hermite interpolation reproduces between stations.
+        let p = Path::new(&[Segment::Clothoid {
+            length_m: 10.0,
+            start_curvature: 0.0,
+            end_curvature: 0.1,
+        }])
+        .unwrap();
+        for s in [0.013, 3.3337, 7.90101, 9.999] {
+            let q = p.at(s);
+            assert!((q.heading_rad - 0.005 * s * s).abs() < 1e-12, "{s}: {q:?}");
+            assert!((q.curvature - 0.01 * s).abs() < 1e-12, "{s}: {q:?}");
+        }
+        // The uniform tables give the same heading: a cell's mean
+        // curvature is the curvature at its centre.
+        for s in [0.5, 3.3337, 7.90101] {
+            assert!((p.mean_curvature(s, 0.3) - 0.01 * s).abs() < 1e-12, "{s}");
+        }
+    }
+
+    #[test]
+    fn the_mean_curvature_across_a_step_is_the_arcs_share() {
+        // A line meets an arc of radius 20 m at s = 10 m: the curvature
+        // steps from 0 to 0.05 1/m; the mean over [9.75, 10.75] m is
+        // 0.75 · 0.05.
+        let p = Path::new(&[
+            Segment::Line { length_m: 10.0 },
+            Segment::Arc {
+                length_m: 5.0,
+                radius_m: 20.0,
+            },
+        ])
+        .unwrap();
+        assert!((p.mean_curvature(10.25, 1.0) - 0.0375).abs() < 1e-12);
+        assert!(p.mean_curvature(9.0, 1.0).abs() < 1e-15);
+        assert!((p.mean_curvature(12.0, 1.0) - 0.05).abs() < 1e-12);
+        // Beyond the end the path runs straight.
+        assert!((p.mean_curvature(15.0, 1.0) - 0.025).abs() < 1e-12);
+        assert_eq!(p.mean_curvature(30.0, 1.0), 0.0);
+        assert_eq!(p.mean_curvature(12.0, 0.0), p.curvature_at(12.0));
+    }
+
+    #[test]
+    fn the_station_and_lateral_error_are_smooth_across_stations() {
+        // Points moving in a straight line across a clothoid, 0.3 m to
+        // its left: the second differences of the station and of the
+        // lateral error are those of smooth functions (O(h²)), with none
+        // of the corners a chord polyline puts at every station (the
+        // chord foot's station bends by about e·κ·ds/ds ≈ 1e-6 per
+        // station here).
+        let p = Path::new(&[Segment::Clothoid {
+            length_m: 20.0,
+            start_curvature: 0.0,
+            end_curvature: 0.1,
+        }])
+        .unwrap();
+        let h = 1e-4;
+        let at = |u: f64| p.project(u, 0.3 + 0.02 * u, u, 2.0);
+        let (mut ws, mut we) = (0.0f64, 0.0f64);
+        let mut u = 5.0;
+        while u < 5.2 {
+            let (a, b, c) = (at(u - h), at(u), at(u + h));
+            ws = ws.max((c.point.s_m - 2.0 * b.point.s_m + a.point.s_m).abs());
+            we = we.max((c.lateral_m - 2.0 * b.lateral_m + a.lateral_m).abs());
+            u += 0.37 * h;
+        }
+        assert!(ws < 1e-9 && we < 1e-9, "station {ws:e}, lateral {we:e}");
     }
 
     #[test]

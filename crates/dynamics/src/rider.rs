@@ -585,7 +585,7 @@ impl Controller for PreviewRider {
             let s0 = err.projection.point.s_m;
             let ds = v.max(0.0) * PREVIEW_STEP_S;
             for (i, kp) in g.preview.iter().enumerate() {
-                acc += kp * self.path.curvature_at(s0 + ds * i as f64);
+                acc += kp * self.path.mean_curvature(s0 + ds * i as f64, ds);
             }
             w -= wt * acc;
         }

@@ -3,6 +3,13 @@
 use clap::Parser;
 use std::process::ExitCode;
 
+/// mimalloc instead of the system allocator: the simulations allocate many
+/// small short-lived vectors per evaluation, and glibc's malloc/free took
+/// about a fifth of a study's CPU time (docs/decisions/0004-allocator.md).
+/// The library crates leave the choice to the program that links them.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = match trikelab::cli::Cli::try_parse() {
         Ok(c) => c,
