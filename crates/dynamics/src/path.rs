@@ -95,6 +95,8 @@ pub struct Path {
     kappa: Vec<f64>,
     /// Heading at `s = j · TABLE_STEP_M`.
     psi: Vec<f64>,
+    /// `(cos, sin)` of each station's heading (its unit tangent).
+    tan: Vec<(f64, f64)>,
 }
 
 fn bad(m: String) -> DynamicsError {
@@ -190,10 +192,15 @@ impl Path {
     }
 
     fn from_points(pts: Vec<PathPoint>) -> Path {
+        let tan = pts
+            .iter()
+            .map(|q| (q.heading_rad.cos(), q.heading_rad.sin()))
+            .collect();
         let mut p = Path {
             pts,
             kappa: Vec::new(),
             psi: Vec::new(),
+            tan,
         };
         let n = (p.length_m() / TABLE_STEP_M).ceil() as usize + 1;
         let table: Vec<PathPoint> = (0..=n).map(|j| p.at(j as f64 * TABLE_STEP_M)).collect();
@@ -228,6 +235,7 @@ impl Path {
                 .collect(),
             kappa: self.kappa.iter().map(|k| -k).collect(),
             psi: self.psi.iter().map(|k| -k).collect(),
+            tan: self.tan.iter().map(|&(c, s)| (c, -s)).collect(),
         }
     }
 
@@ -278,8 +286,7 @@ impl Path {
             t3 - t2,
         );
         let (d00, d10, d11) = (6.0 * (t2 - t), 3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t);
-        let (ca, sa) = (a.heading_rad.cos(), a.heading_rad.sin());
-        let (cb, sb) = (b.heading_rad.cos(), b.heading_rad.sin());
+        let ((ca, sa), (cb, sb)) = (self.tan[i], self.tan[i + 1]);
         PathPoint {
             s_m: s,
             x_m: h00 * a.x_m + h10 * l * ca + h01 * b.x_m + h11 * l * cb,
@@ -324,10 +331,28 @@ impl Path {
     /// previewing rider's command stays smooth as the preview points pass
     /// them. `ds` below 1 µm: the curvature at `s`.
     pub fn mean_curvature(&self, s: f64, ds: f64) -> f64 {
-        if !(ds > 1e-6) {
+        if ds.is_nan() || ds <= 1e-6 {
             return self.curvature_at(s);
         }
         (self.heading_uniform(s + 0.5 * ds) - self.heading_uniform(s - 0.5 * ds)) / ds
+    }
+
+    /// The mean curvatures ([`Path::mean_curvature`]) of the `n`
+    /// contiguous cells centred on `s0 + i · ds`, `i = 0..n`, into `out`
+    /// (cleared first): `n + 1` heading lookups, the cells sharing their
+    /// boundaries.
+    pub fn mean_curvatures(&self, s0: f64, ds: f64, n: usize, out: &mut Vec<f64>) {
+        out.clear();
+        if ds.is_nan() || ds <= 1e-6 {
+            out.extend((0..n).map(|i| self.curvature_at(s0 + ds * i as f64)));
+            return;
+        }
+        let mut prev = self.heading_uniform(s0 - 0.5 * ds);
+        for i in 0..n {
+            let next = self.heading_uniform(s0 + ds * (i as f64 + 0.5));
+            out.push((next - prev) / ds);
+            prev = next;
+        }
     }
 
     /// Curvature at `s` (0 beyond the ends), interpolated in constant
@@ -350,10 +375,10 @@ impl Path {
     pub fn project(&self, x: f64, y: f64, s_guess: f64, window_m: f64) -> Projection {
         let n = self.pts.len();
         let lo = self.index(s_guess - window_m);
-        let hi = (self.index(s_guess + window_m) + 1).min(n - 1);
-        let mut best = (f64::INFINITY, lo, 0.0);
-        for i in lo..hi.max(lo + 1).min(n - 1) {
-            let (a, b) = (self.pts[i], self.pts[i + 1]);
+        let hi = (self.index(s_guess + window_m) + 1).min(n - 1).max(lo + 1);
+        // Squared distance to chord `i` and the foot's place on it.
+        let chord = |i: usize| -> (f64, usize, f64) {
+            let (a, b) = (self.pts[i], self.pts[(i + 1).min(n - 1)]);
             let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
             let l2 = dx * dx + dy * dy;
             let t = if l2 > 0.0 {
@@ -362,9 +387,31 @@ impl Path {
                 0.0
             };
             let (px, py) = (a.x_m + t * dx, a.y_m + t * dy);
-            let d2 = (x - px).powi(2) + (y - py).powi(2);
-            if d2 < best.0 {
-                best = (d2, i, t);
+            ((x - px).powi(2) + (y - py).powi(2), i, t)
+        };
+        // The nearest chord: descend from the one at `s_guess` while the
+        // distance falls, within the window (the distance along a path
+        // that does not fold back within the window has one minimum).
+        let start = self.index(s_guess).clamp(lo, hi - 1);
+        let mut best = chord(start);
+        let mut i = start + 1;
+        while i < hi {
+            let c = chord(i);
+            if c.0 >= best.0 {
+                break;
+            }
+            best = c;
+            i += 1;
+        }
+        if best.1 == start {
+            let mut i = start;
+            while i > lo {
+                i -= 1;
+                let c = chord(i);
+                if c.0 >= best.0 {
+                    break;
+                }
+                best = c;
             }
         }
         let (_, i, t) = best;
@@ -382,11 +429,13 @@ impl Path {
                 s = last.s_m + along;
             }
         }
-        // The chord's foot refined onto the smooth path: Newton on the
-        // foot condition `(P − c(s)) · t(s) = 0` (its derivative
-        // `−(1 − κ e)`, `e` the lateral distance), a fixed two steps from
-        // within O(ds² κ) of the root, so the station and the errors are
-        // smooth functions of the point, not of the chord it projects on.
+        // The chord's foot refined onto the smooth path: Newton on the foot
+        // condition `(P − c(s)) · t(s) = 0` (its derivative `−(1 − κ e)`,
+        // `e` the lateral distance). The chord's foot is within about
+        // `e κ ds / 2` of the root (3e-4 m at e = 0.3 m, κ = 0.1 1/m); two
+        // steps leave O(κ³ (e ds)⁴), far below 1e-12 m, so the station and
+        // the errors are smooth functions of the point, not of the chord
+        // it projects on.
         let mut p = self.at(s);
         if n >= 2 {
             for _ in 0..2 {
@@ -589,6 +638,14 @@ mod tests {
         assert!((p.mean_curvature(15.0, 1.0) - 0.025).abs() < 1e-12);
         assert_eq!(p.mean_curvature(30.0, 1.0), 0.0);
         assert_eq!(p.mean_curvature(12.0, 0.0), p.curvature_at(12.0));
+        // Contiguous cells, sharing their boundaries, give the same means.
+        let mut out = Vec::new();
+        p.mean_curvatures(8.3, 0.17, 60, &mut out);
+        assert_eq!(out.len(), 60);
+        for (i, k) in out.iter().enumerate() {
+            let one = p.mean_curvature(8.3 + 0.17 * i as f64, 0.17);
+            assert!((k - one).abs() < 1e-12, "{i}: {k} vs {one}");
+        }
     }
 
     #[test]

@@ -559,6 +559,17 @@ impl Controller for PreviewRider {
                 nc + nu - 1 + aux.len()
             )));
         }
+        // The previewed mean curvatures, shared by both grid points.
+        let s0 = err.projection.point.s_m;
+        let ds = v.max(0.0) * PREVIEW_STEP_S;
+        let n_preview = [(ga, 1.0 - wb), (gb, wb)]
+            .iter()
+            .filter(|(_, wt)| *wt != 0.0)
+            .map(|(g, _)| g.preview.len())
+            .max()
+            .unwrap_or(0);
+        let mut kbar = Vec::with_capacity(n_preview);
+        self.path.mean_curvatures(s0, ds, n_preview, &mut kbar);
         // w = −K z, with z = [q_c − q_ref, u' − u_ref', aux − aux_ref, e_y, e_ψ, ι, τ].
         let mut w = 0.0;
         for (g, wt) in [(ga, 1.0 - wb), (gb, wb)] {
@@ -582,10 +593,8 @@ impl Controller for PreviewRider {
             if e.lag {
                 acc += g.k[e.ta()] * ta;
             }
-            let s0 = err.projection.point.s_m;
-            let ds = v.max(0.0) * PREVIEW_STEP_S;
-            for (i, kp) in g.preview.iter().enumerate() {
-                acc += kp * self.path.mean_curvature(s0 + ds * i as f64, ds);
+            for (kp, k) in g.preview.iter().zip(&kbar) {
+                acc += kp * k;
             }
             w -= wt * acc;
         }
