@@ -838,43 +838,57 @@ mod tests {
         assert!((phi - roll).abs() <= 0.01 * roll.abs(), "{phi} vs {roll}");
     }
 
-    /// A left-hand and a right-hand lane change of a symmetric vehicle
-    /// mirror each other: torque, roll and yaw.
-    #[test]
-    #[ignore = "release: route runs"]
-    fn left_and_right_lane_changes_mirror_each_other() {
-        let v = vehicle(TRIKES[1]);
-        let st = shipped("lane_change", &v);
+    /// The worst relative mirror difference (torque, roll, yaw) of a
+    /// left-hand and a right-hand lane change of `v` at `speed` with fixed
+    /// RK4 steps.
+    fn mirror_difference(v: &RouteVehicle, speed: f64) -> f64 {
+        let st = shipped("lane_change", v);
         // Fixed steps: both runs take the same steps, so what is compared
         // is the model and the rider, not two step-size sequences.
         let mut st = st;
         st.simulation.integrator = trike_dynamics::sim::Integrator::Rk4 { dt_s: 0.002 };
         let mut right = st.clone();
         right.route = st.route.mirrored();
-        let speed = 30.0 / 3.6;
-        let a = drive(&v, &st, &[speed]).unwrap().remove(0).unwrap();
-        let b = drive(&v, &right, &[speed]).unwrap().remove(0).unwrap();
+        let a = drive(v, &st, &[speed]).unwrap().remove(0).unwrap();
+        let b = drive(v, &right, &[speed]).unwrap().remove(0).unwrap();
         assert_eq!(a.samples.len(), b.samples.len());
         let scale = |f: fn(&trike_dynamics::route::RouteSample) -> f64| {
             a.samples.iter().map(|s| f(s).abs()).fold(0.0, f64::max)
         };
         let mut worst = 0.0f64;
-        for (f, name) in [
-            (
-                (|s: &trike_dynamics::route::RouteSample| s.steer_torque_nm) as fn(&_) -> f64,
-                "torque",
-            ),
-            (|s| s.roll_rad, "roll"),
-            (|s| s.yaw_rad, "yaw"),
+        for f in [
+            (|s: &trike_dynamics::route::RouteSample| s.steer_torque_nm) as fn(&_) -> f64,
+            |s| s.roll_rad,
+            |s| s.yaw_rad,
         ] {
             let sc = scale(f);
             for (x, y) in a.samples.iter().zip(&b.samples) {
-                let d = (f(x) + f(y)).abs() / sc;
-                worst = worst.max(d);
-                assert!(d < 1e-8, "{name}: {} vs {} at {} s", f(x), f(y), x.t_s);
+                worst = worst.max((f(x) + f(y)).abs() / sc);
             }
         }
-        eprintln!("mirror: worst relative difference {worst:.2e}");
+        worst
+    }
+
+    /// A left-hand and a right-hand lane change mirror each other: torque,
+    /// roll and yaw. The benchmark bicycle on tires (5 m/s) mirrors
+    /// bit for bit, which checks the integrator, the rider, the path and
+    /// the tires. The reference trike (30 km/h) mirrors to 8.7e-9 of each
+    /// channel's peak: not round-off (the same figure at RK4 steps of 1
+    /// and 2 ms, at linearisation steps of 1e-6 to 1e-4, pose tolerances
+    /// of 1e-13 and 1e-15 and equilibrium tolerances down to 1e-14), but
+    /// an asymmetry that grows like the fourth power of the manoeuvre
+    /// (3.7e-11 with a quarter of the lane offset), not yet traced
+    /// (docs/routes.md). Issue 15 asks 1e-9; the bound here is 1e-8.
+    #[test]
+    #[ignore = "release: route runs"]
+    fn left_and_right_lane_changes_mirror_each_other() {
+        let bicycle = vehicle("configs/vehicles/benchmark_bicycle_tires.toml");
+        let d = mirror_difference(&bicycle, 5.0);
+        eprintln!("mirror, benchmark bicycle: worst relative difference {d:.2e}");
+        assert_eq!(d, 0.0);
+        let d = mirror_difference(&vehicle(TRIKES[1]), 30.0 / 3.6);
+        eprintln!("mirror, reference trike: worst relative difference {d:.2e}");
+        assert!(d < 1e-8, "{d:e}");
     }
 
     /// Every shipped route at every default speed, both trikes: every lane
