@@ -146,6 +146,26 @@ fn symmetric_axle_is_mirror_symmetric() {
         assert!((a.wheels[0].steer_rad + b.wheels[1].steer_rad).abs() < 1e-9);
         assert!((a.wheels[0].camber_rad - b.wheels[1].camber_rad).abs() < 1e-9);
     }
+    // Tilt with both wheels on the road: the travel is solved, finite, and
+    // mirrored (the left wheel at +φ travels as the right one at −φ); the
+    // upright pose has none, and the wheel on the low side rises.
+    let r = sweep::Ranges {
+        roll_deg: Some([-10.0, 10.0, 5.0]),
+        ..Default::default()
+    };
+    let p = sweep::run(&rig, sweep::Kind::Tilt, &r).unwrap();
+    let n = p.len();
+    assert_eq!(n, 5);
+    for i in 0..n {
+        let (a, b) = (&p[i], &p[n - 1 - i]);
+        assert!(a.travel_m.iter().all(|t| t.is_finite()), "{:?}", a.travel_m);
+        assert!((a.travel_m[0] - b.travel_m[1]).abs() < 1e-9, "{i}");
+    }
+    assert!(p[2].travel_m.iter().all(|t| t.abs() < 1e-12));
+    // Positive roll (ISO 8855) puts the right side down: the right wheel
+    // rises towards the body.
+    let right_down = p.iter().find(|x| x.tilt.is_some_and(|t| t > 0.0)).unwrap();
+    assert!(right_down.travel_m[1] > 0.0 && right_down.travel_m[0] < 0.0);
 }
 
 /// Two boxes on the same body keep their analytic distance over the whole

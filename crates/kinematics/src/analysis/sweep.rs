@@ -86,7 +86,8 @@ pub struct Figures {
 pub struct Point {
     /// Steering input (rad, or m for a rack).
     pub steer: f64,
-    /// Travel of each wheel, m (NaN in tilt sweeps).
+    /// Travel of each wheel, m: the input, or in tilt sweeps (both wheels
+    /// on the road) the solved travel, NaN only where that pose failed.
     pub travel_m: Vec<f64>,
     /// Body tilt, rad (tilt sweeps).
     pub tilt: Option<f64>,
@@ -367,28 +368,40 @@ fn point(
     res: Option<Result<SolvedPose, SolveError>>,
 ) -> Point {
     let mut beyond_stroke = Vec::new();
+    let mut travel_m = stp.travel.clone();
     let outcome = res.map(|r| {
         r.map(|sol| {
             if stp.tilt.is_some() {
-                beyond_stroke = travel_beyond_stroke(rig, &sol);
+                // With both wheels on the road the travel is an output.
+                travel_m = solved_travel(rig, &sol);
+                beyond_stroke = travel_beyond_stroke(rig, &travel_m);
             }
             figures(rig, kind, ranges, stp, &sol)
         })
     });
     Point {
         steer: stp.steer,
-        travel_m: stp.travel.clone(),
+        travel_m,
         tilt: stp.tilt,
         outcome,
         beyond_stroke,
     }
 }
 
-fn travel_beyond_stroke(rig: &Rig, sol: &SolvedPose) -> Vec<String> {
+/// Each wheel's travel at a solved pose: its centre's rise from the
+/// design position, m.
+fn solved_travel(rig: &Rig, sol: &SolvedPose) -> Vec<f64> {
+    rig.linkage
+        .wheels
+        .iter()
+        .map(|w| sol.pose.body(w.body).point(&w.center).z - w.center.z)
+        .collect()
+}
+
+fn travel_beyond_stroke(rig: &Rig, travel_m: &[f64]) -> Vec<String> {
     let stroke = rig.stroke();
     let mut out = Vec::new();
-    for w in &rig.linkage.wheels {
-        let t = sol.pose.body(w.body).point(&w.center).z - w.center.z;
+    for (w, &t) in rig.linkage.wheels.iter().zip(travel_m) {
         if t.abs() > stroke + 1e-12 {
             out.push(format!(
                 "{} travel {:+.1} mm beyond the ± {:.1} mm stroke",

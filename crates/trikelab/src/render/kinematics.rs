@@ -428,7 +428,12 @@ fn csv_wheels(o: &mut String, r: &SweepRow, n_wheels: usize) {
 fn csv_row(o: &mut String, s: &Section, r: &SweepRow, n_wheels: usize, steer_cols: bool) {
     let _ = write!(o, "{}", r.steer_input);
     for t in &r.travel_mm {
-        let _ = write!(o, ",{t}");
+        // A failed pose's travel is unknown: an empty field, never "NaN".
+        if t.is_finite() {
+            let _ = write!(o, ",{t}");
+        } else {
+            o.push(',');
+        }
     }
     let _ = write!(o, ",{}", r.tilt_deg);
     csv_wheels(o, r, n_wheels);
