@@ -1234,6 +1234,72 @@ fn issue_15_simulate_starts_from_a_given_roll_and_steer() {
     );
 }
 
+/// `trike simulate --format json` carries the run of the CSV: the same
+/// channels in the same order and the same numbers, with how the run ended
+/// and the work done. (Both print shortest round-trip decimals; serde_json's
+/// default parser is not correctly rounded, so the comparison allows 1e-15
+/// relative.)
+#[test]
+fn simulate_json_is_the_csv_run_for_programs() {
+    let f = config("benchmark_bicycle");
+    let args = |fmt: &'static str| {
+        [
+            "simulate",
+            f.to_str().unwrap(),
+            "--speed",
+            "5",
+            "--duration",
+            "1",
+            "--dt",
+            "0.25",
+            "--format",
+            fmt,
+        ]
+        .map(String::from)
+    };
+    let run = |fmt| {
+        let a = args(fmt);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        trike(&a)
+    };
+    let (code, csv, err) = run("csv");
+    assert_eq!(code, 0, "{err}");
+    let (code, json, err) = run("json");
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["end"]["kind"], "completed");
+    assert!(v["stats"]["evaluations"].as_u64().unwrap() > 0);
+    let names: Vec<&str> = v["channels"]["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), names.len());
+    let rows: Vec<Vec<f64>> = lines
+        .take_while(|l| l.starts_with(|c: char| c.is_ascii_digit() || c == '-'))
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 5);
+    let cols = v["channels"]["columns"].as_array().unwrap();
+    for (k, col) in cols.iter().enumerate() {
+        let col = col.as_array().unwrap();
+        assert_eq!(col.len(), rows.len(), "{}", names[k]);
+        for (r, x) in rows.iter().zip(col) {
+            let x = x.as_f64().unwrap();
+            assert!(
+                (r[k] - x).abs() <= 1e-15 * x.abs().max(1e-300),
+                "{} ({}): {} vs {x}",
+                names[k],
+                header[k],
+                r[k]
+            );
+        }
+    }
+}
+
 fn study_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("trike_study_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

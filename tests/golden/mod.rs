@@ -278,6 +278,21 @@ const SLOW: &[Case] = &[
         ]
     ),
     case!(
+        "simulate_bicycle_json",
+        [
+            "simulate",
+            B,
+            "--speed",
+            "5",
+            "--duration",
+            "0.5",
+            "--dt",
+            "0.1",
+            "--format",
+            "json"
+        ]
+    ),
+    case!(
         "simulate_bicycle",
         [
             "simulate",

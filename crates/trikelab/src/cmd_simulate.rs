@@ -92,11 +92,26 @@ pub struct SimulateArgs {
     /// Roll angle beyond which the vehicle counts as capsized, deg.
     #[arg(long, default_value = "80", value_parser = parse_positive)]
     pub capsize_deg: f64,
-    /// Directory for `<vehicle>_simulate.csv` and `<vehicle>_simulate.svg`
-    /// (roll and steer against time); without it the CSV goes to standard
-    /// output and the summary to standard error.
+    /// Format of the time history: `csv` (one row per sample) or `json`
+    /// (the whole report for programs: how the run ended, the work done,
+    /// every channel by name).
+    #[arg(long, value_enum, default_value_t = SimulateFormat::Csv)]
+    pub format: SimulateFormat,
+    /// Directory for `<vehicle>_simulate.csv` (or `.json`) and
+    /// `<vehicle>_simulate.svg` (roll and steer against time); without it
+    /// the history goes to standard output and the summary to standard
+    /// error.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// Output format of `trike simulate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimulateFormat {
+    /// The time history, one row per sample.
+    Csv,
+    /// The report as JSON.
+    Json,
 }
 
 /// The library options (the torque profiles' CSV tables read), or the
@@ -178,18 +193,27 @@ pub fn run_simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) 
             return EXIT_INVALID;
         }
     };
-    let csv = render::simulate_csv(&r);
+    let (data, ext) = match a.format {
+        SimulateFormat::Csv => (render::simulate_csv(&r), "csv"),
+        SimulateFormat::Json => match serde_json::to_string_pretty(&r) {
+            Ok(j) => (j + "\n", "json"),
+            Err(e) => {
+                let _ = writeln!(err, "error: the report as JSON: {e}");
+                return EXIT_INVALID;
+            }
+        },
+    };
     let summary = render::simulate_summary(&r, &heading(a));
     let mut ok = true;
     match &a.out {
         Some(dir) => {
             let path = |ext: &str| dir.join(format!("{}_simulate.{ext}", r.vehicle));
-            ok &= write_file(&path("csv"), &csv, out, err);
+            ok &= write_file(&path(ext), &data, out, err);
             ok &= write_file(&path("svg"), &render::simulate_plot(&r), out, err);
             ok &= out.write_all(summary.as_bytes()).is_ok();
         }
         None => {
-            ok &= out.write_all(csv.as_bytes()).is_ok();
+            ok &= out.write_all(data.as_bytes()).is_ok();
             let _ = err.write_all(summary.as_bytes());
         }
     }
