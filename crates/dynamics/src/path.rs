@@ -278,13 +278,8 @@ impl Path {
         let (a, b) = (self.pts[i], self.pts[i + 1]);
         let l = b.s_m - a.s_m;
         let t = ((s - a.s_m) / l).clamp(0.0, 1.0);
-        let (t2, t3) = (t * t, t * t * t);
-        let (h00, h10, h01, h11) = (
-            2.0 * t3 - 3.0 * t2 + 1.0,
-            t3 - 2.0 * t2 + t,
-            3.0 * t2 - 2.0 * t3,
-            t3 - t2,
-        );
+        let [h00, h10, h01, h11] = hermite(t);
+        let t2 = t * t;
         let (d00, d10, d11) = (6.0 * (t2 - t), 3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t);
         let ((ca, sa), (cb, sb)) = (self.tan[i], self.tan[i + 1]);
         PathPoint {
@@ -316,12 +311,11 @@ impl Path {
         if j + 1 >= n {
             return self.psi[n - 1];
         }
-        let t = f - j as f64;
-        let (t2, t3) = (t * t, t * t * t);
-        (2.0 * t3 - 3.0 * t2 + 1.0) * self.psi[j]
-            + (t3 - 2.0 * t2 + t) * TABLE_STEP_M * self.kappa[j]
-            + (3.0 * t2 - 2.0 * t3) * self.psi[j + 1]
-            + (t3 - t2) * TABLE_STEP_M * self.kappa[j + 1]
+        let [h00, h10, h01, h11] = hermite(f - j as f64);
+        h00 * self.psi[j]
+            + h10 * TABLE_STEP_M * self.kappa[j]
+            + h01 * self.psi[j + 1]
+            + h11 * TABLE_STEP_M * self.kappa[j + 1]
     }
 
     /// Mean curvature over `[s − ds/2, s + ds/2]`, the heading change over
@@ -454,6 +448,18 @@ impl Path {
             lateral_m: lateral,
         }
     }
+}
+
+/// The cubic Hermite basis at `t ∈ [0, 1]`: the weights of the start
+/// value, start slope (per unit `t`), end value and end slope.
+fn hermite(t: f64) -> [f64; 4] {
+    let (t2, t3) = (t * t, t * t * t);
+    [
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        t3 - 2.0 * t2 + t,
+        3.0 * t2 - 2.0 * t3,
+        t3 - t2,
+    ]
 }
 
 /// Appends stations of a curve of linear curvature `k0 → k1` over `len`

@@ -425,27 +425,28 @@ fn csv_wheels(o: &mut String, r: &SweepRow, n_wheels: usize) {
     }
 }
 
+/// Appends `,v`, or an empty field when `v` is not finite.
+fn field_or_empty(o: &mut String, v: f64) {
+    if v.is_finite() {
+        let _ = write!(o, ",{v}");
+    } else {
+        o.push(',');
+    }
+}
+
 fn csv_row(o: &mut String, s: &Section, r: &SweepRow, n_wheels: usize, steer_cols: bool) {
     let _ = write!(o, "{}", r.steer_input);
-    for t in &r.travel_mm {
+    for &t in &r.travel_mm {
         // A failed pose's travel is unknown: an empty field, never "NaN".
-        if t.is_finite() {
-            let _ = write!(o, ",{t}");
-        } else {
-            o.push(',');
-        }
+        field_or_empty(o, t);
     }
     let _ = write!(o, ",{}", r.tilt_deg);
     csv_wheels(o, r, n_wheels);
     for v in &r.element_lengths_mm {
         let _ = write!(o, ",{v}");
     }
-    for v in &r.element_velocity_ratios {
-        if v.is_finite() {
-            let _ = write!(o, ",{v}");
-        } else {
-            o.push(',');
-        }
+    for &v in &r.element_velocity_ratios {
+        field_or_empty(o, v);
     }
     if r.wheels.is_none() {
         for _ in 0..2 * (s.springs.len() + s.dampers.len()) {
