@@ -503,6 +503,55 @@ fn kinematics_sweeps_write_csv() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--steer` on a tilt sweep gives one tilt sweep per handlebar angle (the
+/// leaned and steered poses of a turn); on a travel sweep, which would not
+/// use it, it is an error.
+#[test]
+fn tilt_sweeps_take_handlebar_angles_and_unused_ranges_are_errors() {
+    let (code, out, err) = trike(&[
+        "kinematics",
+        "configs/vehicles/reference_2f1r.toml",
+        "--sweep",
+        "tilt",
+        "--steer",
+        "-10:10:10",
+        "--roll",
+        "-20:20:20",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<Vec<f64>> = out
+        .lines()
+        .skip(2)
+        .take_while(|l| !l.starts_with('#'))
+        .map(|l| {
+            l.split(',')
+                .take(4)
+                .map(|x| x.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 9, "{out}");
+    for (i, r) in rows.iter().enumerate() {
+        // handlebar_deg, two travels, tilt_deg: handlebar-major.
+        assert!((r[0] - [-10.0, 0.0, 10.0][i / 3]).abs() < 1e-9, "{r:?}");
+        assert!((r[3] - [-20.0, 0.0, 20.0][i % 3]).abs() < 1e-9, "{r:?}");
+        assert!(r[1].is_finite() && r[2].is_finite(), "{r:?}");
+    }
+    let (code, _, err) = trike(&[
+        "kinematics",
+        "configs/vehicles/reference_2f1r.toml",
+        "--sweep",
+        "travel",
+        "--steer",
+        "-5:5:5",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("[front]: a Travel sweep takes no steer range"),
+        "{err}"
+    );
+}
+
 /// Hardpoint sensitivities by implicit differentiation against central
 /// differences of re-loaded, re-solved vehicles (the hardpoint moved in the
 /// file text by ± 0.01 mm).

@@ -168,6 +168,47 @@ fn symmetric_axle_is_mirror_symmetric() {
     assert!(right_down.travel_m[1] > 0.0 && right_down.travel_m[0] < 0.0);
 }
 
+/// A tilt sweep with a steer range is one tilt sweep per handlebar angle,
+/// handlebar-major: its straight-ahead block is the plain tilt sweep, and
+/// leaning with the rack moved left mirrors leaning the other way with it
+/// moved right (the axle is mirror-symmetric).
+#[test]
+fn a_tilt_sweep_at_each_handlebar_angle() {
+    let rig = Rig::new(examples::double_wishbone_axle()).unwrap();
+    let roll = Some([-10.0, 10.0, 5.0]);
+    let plain = sweep::Ranges {
+        roll_deg: roll,
+        ..Default::default()
+    };
+    let steered = sweep::Ranges {
+        roll_deg: roll,
+        // Rack travel, m.
+        steer: Some([-0.01, 0.01, 0.01]),
+        ..Default::default()
+    };
+    let p0 = sweep::run(&rig, sweep::Kind::Tilt, &plain).unwrap();
+    let p = sweep::run(&rig, sweep::Kind::Tilt, &steered).unwrap();
+    assert_eq!(p.len(), 15);
+    for (b, bar) in [-0.01, 0.0, 0.01].iter().enumerate() {
+        for k in 0..5 {
+            let x = &p[5 * b + k];
+            assert!((x.steer - bar).abs() < 1e-15 && x.tilt == p0[k].tilt);
+        }
+    }
+    for k in 0..5 {
+        let (a, b) = (figures(&p[5 + k]), figures(&p0[k]));
+        for w in 0..2 {
+            assert!((a.wheels[w].steer_rad - b.wheels[w].steer_rad).abs() < 1e-9);
+            assert!((a.wheels[w].camber_rad - b.wheels[w].camber_rad).abs() < 1e-9);
+        }
+        // (handlebar −0.1, tilt φ) mirrors (handlebar +0.1, tilt −φ).
+        let (l, r) = (figures(&p[k]), figures(&p[14 - k]));
+        assert!(l.wheels[0].steer_rad.abs() > 1e-3);
+        assert!((l.wheels[0].steer_rad + r.wheels[1].steer_rad).abs() < 1e-9);
+        assert!((l.wheels[0].camber_rad - r.wheels[1].camber_rad).abs() < 1e-9);
+    }
+}
+
 /// Two boxes on the same body keep their analytic distance over the whole
 /// envelope; a box on the wheel carrier comes no closer than its nearest
 /// approach to a fixed plane-like box allows.
@@ -231,6 +272,22 @@ fn sweeps_that_do_not_apply_are_errors() {
         ..Default::default()
     };
     assert!(sweep::run(&rig, sweep::Kind::Travel, &big).is_err());
+    // A range the sweep would not use is an error, not ignored.
+    let steer = sweep::Ranges {
+        steer: Some([-0.1, 0.1, 0.1]),
+        ..Default::default()
+    };
+    let e = sweep::run(&rig, sweep::Kind::Travel, &steer).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "[corner]: a Travel sweep takes no steer range (a travel × steer grid is the grid sweep)"
+    );
+    let roll = sweep::Ranges {
+        roll_deg: Some([-5.0, 5.0, 5.0]),
+        ..Default::default()
+    };
+    assert!(sweep::run(&rig, sweep::Kind::Steer, &roll).is_err());
+    assert!(sweep::run(&rig, sweep::Kind::Grid, &roll).is_err());
     assert!(envelope::velocity_ratio_curve(&rig, "nothing").is_err());
 }
 

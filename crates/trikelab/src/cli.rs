@@ -101,9 +101,13 @@ pub struct KinematicsArgs {
     pub travel: Option<[f64; 3]>,
     /// Sweep steering input START:STOP:STEP: handlebar angle (bare deg,
     /// `-30:30:0.5`) or rack travel (bare m, `-30:30:0.5mm`). Default ± lock.
+    /// Steer and grid sweeps; a tilt sweep runs once per handlebar angle of
+    /// it (default straight ahead).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: Option<String>,
     /// Tilt sweep body roll START:STOP:STEP (bare deg, `-30:30:1`). Default ± 40°.
+    /// A range a sweep does not use (e.g. `--steer` with `--sweep travel`)
+    /// is an error.
     #[arg(long, allow_hyphen_values = true, value_parser = crate::units::parse_angle_range)]
     pub roll: Option<[f64; 3]>,
 }

@@ -32,7 +32,8 @@ pub enum Kind {
     Single,
     /// Steering from −lock to +lock (41 poses).
     Steer,
-    /// Body tilt ± 40° with both wheels on the road (two-wheel mechanisms).
+    /// Body tilt ± 40° with both wheels on the road (two-wheel mechanisms),
+    /// straight ahead or at each handlebar angle of a steer range.
     Tilt,
     /// Travel (61 points over ± stroke) × steer (41 points over ± lock).
     Grid,
@@ -118,6 +119,7 @@ struct Step {
 /// ```
 pub fn run(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<Vec<Point>, AnalysisError> {
     check_counts(rig, ranges)?;
+    check_applicable(rig, kind, ranges)?;
     let (steps, grid) = steps(rig, kind, ranges)?;
     let (solved, mid) = solve_all(rig, kind, &steps, grid);
     let mut points: Vec<Point> = steps
@@ -125,10 +127,48 @@ pub fn run(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<Vec<Point>, Analysi
         .zip(solved)
         .map(|(stp, res)| point(rig, kind, ranges, stp, res))
         .collect();
-    if kind != Kind::Grid && !points.is_empty() {
+    if kind == Kind::Tilt {
+        let per = grid.0.1.max(1);
+        for block in points.chunks_mut(per) {
+            mark_past_stroke(block, mid);
+        }
+    } else if kind != Kind::Grid && !points.is_empty() {
         mark_past_stroke(&mut points, mid);
     }
     Ok(points)
+}
+
+/// A range a sweep of `kind` would not use is an error, not ignored:
+/// travel sweeps take `travel_m`, steer sweeps `steer`, tilt sweeps
+/// `roll_deg` and `steer` (one tilt sweep per handlebar angle), grids
+/// `travel_m` and `steer`.
+fn check_applicable(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<(), AnalysisError> {
+    let (travel, steer, roll) = match kind {
+        Kind::Travel | Kind::Opposite | Kind::Single => (true, false, false),
+        Kind::Steer => (false, true, false),
+        Kind::Tilt => (false, true, true),
+        Kind::Grid => (true, true, false),
+    };
+    let unused = [
+        (ranges.travel_m.is_some() && !travel, "travel"),
+        (ranges.steer.is_some() && !steer, "steer"),
+        (ranges.roll_deg.is_some() && !roll, "roll"),
+    ];
+    if let Some((_, what)) = unused.iter().find(|(bad, _)| *bad) {
+        let hint = match (kind, *what) {
+            (Kind::Tilt, _) => " (the wheels' travel follows from the road)",
+            (Kind::Travel | Kind::Opposite | Kind::Single, "steer") => {
+                " (a travel × steer grid is the grid sweep)"
+            }
+            (Kind::Steer, "travel") => " (a travel × steer grid is the grid sweep)",
+            _ => "",
+        };
+        return Err(request(
+            rig,
+            format!("a {kind:?} sweep takes no {what} range{hint}"),
+        ));
+    }
+    Ok(())
 }
 
 fn request(rig: &Rig, message: String) -> AnalysisError {
@@ -208,18 +248,35 @@ fn steps(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<(Vec<Step>, Grid), An
             .map(|d| at(d, vec![0.0; nw]))
             .collect(),
         Kind::Tilt if two => {
-            let rolls = ranges.roll_deg.map_or_else(
+            let rolls: Vec<f64> = ranges.roll_deg.map_or_else(
                 || line(20, 40f64.to_radians()),
                 |r| range_values(r).into_iter().map(f64::to_radians).collect(),
             );
-            rolls
-                .into_iter()
-                .map(|p| Step {
-                    steer: 0.0,
-                    travel: vec![f64::NAN; nw],
-                    tilt: Some(p),
+            // One tilt sweep per handlebar angle (straight ahead unless a
+            // steer range is given), handlebar-major.
+            let bars = ranges.steer.map_or_else(|| vec![0.0], range_values);
+            if bars.len() * rolls.len() > MAX_POSES {
+                return Err(request(
+                    rig,
+                    format!(
+                        "{} handlebar angles × {} tilts; at most {MAX_POSES} poses",
+                        bars.len(),
+                        rolls.len()
+                    ),
+                ));
+            }
+            let blocks = ((bars.len(), rolls.len()), nearest_zero(&rolls));
+            let steps = bars
+                .iter()
+                .flat_map(|&d| {
+                    rolls.iter().map(move |&p| Step {
+                        steer: d,
+                        travel: vec![f64::NAN; nw],
+                        tilt: Some(p),
+                    })
                 })
-                .collect()
+                .collect();
+            return Ok((steps, blocks));
         }
         Kind::Grid if lock > 0.0 => {
             let (ts, ds) = (travels(30), steers(20));
@@ -288,10 +345,13 @@ fn solve_all(
 ) -> (Solved, usize) {
     let mut solved: Solved = vec![None; steps.len()];
     let mut order: Vec<Vec<usize>> = Vec::new();
-    let mut mid = 0;
-    if kind == Kind::Grid {
-        // Rows of steer sweeps; each row starts from the centre column outwards.
+    let mid;
+    if kind == Kind::Grid || kind == Kind::Tilt {
+        // Rows of steer sweeps (grids) or of tilt sweeps, one per handlebar
+        // angle (tilt); each row starts from its column nearest the design
+        // position and runs outwards.
         let ((nt, ns), grid_mid) = grid;
+        mid = grid_mid;
         for r in 0..nt {
             let base = r * ns;
             order.push((grid_mid..ns).map(|c| base + c).collect());
@@ -302,7 +362,6 @@ fn solve_all(
             .iter()
             .map(|x| match kind {
                 Kind::Steer => x.steer,
-                Kind::Tilt => x.tilt.unwrap_or(0.0),
                 _ => x.travel.first().copied().unwrap_or(0.0),
             })
             .collect();

@@ -541,15 +541,44 @@ pub fn sweep_plots(
             "steer".to_string(),
             steer_plot(s, &names, rows, rear_contact_x_m),
         )],
-        SweepKind::Tilt => vec![(
-            "camber".to_string(),
-            line_plot(
-                &format!("[{key}] camber (relative to the body) vs tilt"),
-                "body tilt [deg]",
-                "camber [deg]",
-                &per_wheel(&names, rows, &|r, _| r.tilt_deg, &|w| w.camber_deg),
-            ),
-        )],
+        SweepKind::Tilt => {
+            // One tilt sweep per handlebar angle: a series per wheel and
+            // angle when there are several.
+            let mut bars: Vec<f64> = Vec::new();
+            for r in rows {
+                if bars.last() != Some(&r.steer_input) {
+                    bars.push(r.steer_input);
+                }
+            }
+            let series: Vec<Series> = if bars.len() > 1 {
+                bars.iter()
+                    .flat_map(|&b| {
+                        let block: Vec<SweepRow> = rows
+                            .iter()
+                            .filter(|r| r.steer_input == b)
+                            .cloned()
+                            .collect();
+                        per_wheel(&names, &block, &|r, _| r.tilt_deg, &|w| w.camber_deg)
+                            .into_iter()
+                            .map(move |mut x| {
+                                x.name = format!("{}, handlebar {b}", x.name);
+                                x
+                            })
+                    })
+                    .collect()
+            } else {
+                per_wheel(&names, rows, &|r, _| r.tilt_deg, &|w| w.camber_deg)
+            };
+            vec![(
+                "camber".to_string(),
+                line_plot(
+                    &format!("[{key}] camber (relative to the body) vs tilt"),
+                    "body tilt [deg]",
+                    "camber [deg]",
+                    &series,
+                ),
+            )]
+        }
         SweepKind::Grid => Vec::new(),
     }
 }
