@@ -604,12 +604,12 @@ fn sensitivities_match_finite_differences_of_resolved_vehicles() {
     );
     // shock_mount.z → front velocity ratio.
     let plus = resolve(
-        "shock_mount   = { xyz = [-96.08, 95, 451.34]",
-        "shock_mount   = { xyz = [-96.08, 95, 451.35]",
+        "shock_mount   = { xyz = [-96.08, 70, 451.34]",
+        "shock_mount   = { xyz = [-96.08, 70, 451.35]",
     );
     let minus = resolve(
-        "shock_mount   = { xyz = [-96.08, 95, 451.34]",
-        "shock_mount   = { xyz = [-96.08, 95, 451.33]",
+        "shock_mount   = { xyz = [-96.08, 70, 451.34]",
+        "shock_mount   = { xyz = [-96.08, 70, 451.33]",
     );
     let fd = (vr(&plus) - vr(&minus)) / (2.0 * h);
     let an = row("shock_mount.z")[col("front_spring.velocity_ratio")];

@@ -476,7 +476,7 @@ mod trim_research_tests {
         else {
             panic!("{e}")
         };
-        assert!((1.4..2.0).contains(&a), "{e}");
+        assert!((1.4..2.4).contains(&a), "{e}");
         assert!(why.contains("`colink_pivot` is on its motion limit"), "{e}");
         // The same turn to the right: the same limit, mirrored.
         let e2 = trike_dynamics::trim::steady_turn(&m, &spec(30.0, -20.0, "steer_pivot"), None)
@@ -493,9 +493,10 @@ mod trim_research_tests {
 
     /// The co-link finding of issue 15: without centring the research
     /// co-link runs onto its ±5° stop in a turn and the trims give up near
-    /// 12° of lean; a centring bushing (5 N·m/deg, 0.0035 N·m·s/deg) holds
-    /// it and the trims reach about 20° (where the front linkage, as
-    /// reconstructed, stops assembling: docs/vehicles.md).
+    /// 13° of lean; a centring bushing (5 N·m/deg, 0.0035 N·m·s/deg) holds
+    /// it and the trim at 30 km/h on 20 m solves, leaning within 10 % of
+    /// atan(v²/(gR)) (18.2° against 19.5°: the bushing also resists the
+    /// lean a little; docs/vehicles.md).
     #[test]
     #[ignore = "Newton on the research trike: run in release"]
     fn a_colink_bushing_lets_the_research_trike_trim_to_20_degrees() {
@@ -534,15 +535,21 @@ mod trim_research_tests {
         let roll = j["trims"][0]["roll_deg"].as_f64().unwrap();
         let v: f64 = 30.0 / 3.6;
         let kinematic = (v * v / (9.81 * 20.0)).atan().to_degrees();
-        assert!(roll < -kinematic && roll > -30.0, "{roll} vs {kinematic}");
+        assert!(
+            (roll + kinematic).abs() < 0.1 * kinematic,
+            "{roll} vs {kinematic}"
+        );
     }
 
     #[test]
     #[ignore = "Newton on the research trike: run in release"]
     fn the_research_trike_trims_on_a_20_m_circle() {
-        // Counter-steering torque (opposite to the turn) and more lean than
-        // atan(v²/(gR)) on its wide tires; both front wheels loaded; the
-        // steady-circle curve up to 20 km/h solves speed by speed.
+        // Counter-steering torque (opposite to the turn) and a lean near
+        // atan(v²/(gR)) (from 10 km/h on a little more, on its wide tires;
+        // at 5 km/h the body leans 0.43° against 0.56° while its wheels
+        // lean 2°: the free co-link lets them lean apart); both front
+        // wheels loaded; the steady-circle curve up to 20 km/h solves
+        // speed by speed.
         let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("configs/vehicles/research_2f1r.toml");
         let (code, out, err) = crate::cli::run_args(&[
@@ -566,7 +573,10 @@ mod trim_research_tests {
             let num = |k: usize| r[k].parse::<f64>().unwrap();
             let (v, roll, tau) = (num(0) / 3.6, num(3), num(4));
             let kinematic = (v * v / (9.81 * 20.0)).atan().to_degrees();
-            assert!(roll < 0.0 && -roll > 0.9 * kinematic, "{r:?}");
+            assert!(roll < 0.0 && -roll > 0.75 * kinematic, "{r:?}");
+            if v > 2.0 {
+                assert!(-roll > 0.99 * kinematic, "{r:?}");
+            }
             assert!(tau < 0.0, "counter-steering torque: {r:?}");
             // front_l and front_r loads (columns 8 + 4 and 17 + 4: nine
             // columns per wheel, camber and inclination among them).

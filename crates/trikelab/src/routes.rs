@@ -892,10 +892,9 @@ mod tests {
     }
 
     /// Every shipped route at every default speed, both trikes: every lane
-    /// passed with the rider on the path. The one known exception is
-    /// asserted as a failure so that a fix shows: the research trike's
-    /// front linkage cannot take the ISO 3888-2 evasion at 50 km/h (its
-    /// mass matrix turns singular near 21° of roll; docs/routes.md).
+    /// passed with the rider on the path (issue 15). Until session 9 the
+    /// research trike failed the ISO 3888-2 evasion at 50 km/h: its shock
+    /// shortened as the body leaned (docs/vehicles.md).
     #[test]
     #[ignore = "release: 40 route runs"]
     fn both_trikes_drive_every_route_at_every_default_speed() {
@@ -920,10 +919,7 @@ mod tests {
                         rep.route_torque_nm,
                         rep.peak_torque_nm
                     );
-                    let known = v.name == "research_2f1r"
-                        && r == "obstacle_avoidance"
-                        && rep.speed_kmh > 45.0;
-                    assert_eq!(rep.passed, !known, "{}", rep.outcome);
+                    assert!(rep.passed, "{} {r}: {}", v.name, rep.outcome);
                 }
             }
         }
