@@ -750,6 +750,34 @@ mod tests {
         assert_eq!(t.stiffness(fz0).1, t.p.p_ky6 * fz0);
     }
 
+    /// The one mirror asymmetry of the published sets: the combined-slip
+    /// weighting `G_yk` has its peak shifted to side slip `r_By3` (−0.059
+    /// in Evangelou's fit), so with longitudinal slip F(−α, −γ) ≠ −F(α, γ).
+    /// With `r_By3 = 0` the tire is exactly odd in combined slip too. This
+    /// is what keeps the trikes on these tires from mirroring a left and a
+    /// right manoeuvre to better than 1e-8 (docs/routes.md).
+    #[test]
+    fn the_combined_slip_shift_is_the_tires_only_mirror_asymmetry() {
+        let odd_error = |t: &MagicFormulaTire| {
+            let mut worst = 0.0_f64;
+            for (a, g, k) in [(0.02, 0.1, 0.01), (-0.1, 0.5, 0.05), (0.2, -0.7, -0.03)] {
+                let p = t.forces(&input(1000.0, k, a, g));
+                let m = t.forces(&input(1000.0, k, -a, -g));
+                worst = worst
+                    .max((p.fy_n + m.fy_n).abs() / p.fy_n.abs())
+                    .max((p.fx_n - m.fx_n).abs() / p.fx_n.abs());
+            }
+            worst
+        };
+        let shipped = MagicFormulaTire::new(front()).unwrap();
+        assert!(shipped.p.r_by3 != 0.0);
+        assert!(odd_error(&shipped) > 1e-3, "{}", odd_error(&shipped));
+        let mut p = front();
+        p.r_by3 = 0.0;
+        let centred = MagicFormulaTire::new(p).unwrap();
+        assert!(odd_error(&centred) < 1e-12, "{}", odd_error(&centred));
+    }
+
     #[test]
     fn zero_load_gives_zero_force_and_combined_slip_reduces_both() {
         let t = MagicFormulaTire::new(front()).unwrap();

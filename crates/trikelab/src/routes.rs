@@ -869,16 +869,49 @@ mod tests {
         worst
     }
 
+    /// Each trike with its tire sets' combined-slip shift `r_By3` set to
+    /// zero (copies of the sets in a temporary directory): a mirror-
+    /// symmetric vehicle on mirror-symmetric tires.
+    fn on_centred_tires(file: &str) -> RouteVehicle {
+        let dir = std::env::temp_dir().join(format!("trikelab_centred_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let tires = path("configs/tires");
+        for e in std::fs::read_dir(&tires).unwrap() {
+            let p = e.unwrap().path();
+            let t = std::fs::read_to_string(&p).unwrap();
+            let centred: String = t
+                .lines()
+                .map(|l| {
+                    if l.starts_with("r_by3 =") {
+                        "r_by3 = 0.0".to_string()
+                    } else {
+                        l.to_string()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+            std::fs::write(dir.join(p.file_name().unwrap()), centred).unwrap();
+        }
+        let f = path(file);
+        let text = std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("\"../tires/", &format!("\"{}/", dir.display()));
+        let v = crate::spec::parse_str(&text, &f).unwrap();
+        RouteVehicle::from_vehicle(&v).unwrap()
+    }
+
     /// A left-hand and a right-hand lane change mirror each other: torque,
-    /// roll and yaw. The benchmark bicycle on tires (5 m/s) mirrors
-    /// bit for bit, which checks the integrator, the rider, the path and
-    /// the tires. The reference trike (30 km/h) mirrors to 8.7e-9 of each
-    /// channel's peak: not round-off (the same figure at RK4 steps of 1
-    /// and 2 ms, at linearisation steps of 1e-6 to 1e-4, pose tolerances
-    /// of 1e-13 and 1e-15 and equilibrium tolerances down to 1e-14), but
-    /// an asymmetry that grows like the fourth power of the manoeuvre
-    /// (3.7e-11 with a quarter of the lane offset), not yet traced
-    /// (docs/routes.md). Issue 15 asks 1e-9; the bound here is 1e-8.
+    /// roll and yaw (issue 15: to 1e-9 relative). The benchmark bicycle on
+    /// tires (5 m/s) mirrors bit for bit, which checks the integrator, the
+    /// rider, the path and the tires. Both trikes (30 km/h) on their tire
+    /// sets with the combined-slip shift `r_By3` centred mirror to about
+    /// 1e-11 (round-off: the two front wheels come in a fixed order). On
+    /// the shipped sets they do not mirror: the fitted `r_By3 = −0.059`
+    /// makes the tire's side force under longitudinal slip (the speed
+    /// hold's drive torque) not odd in side slip, 8.7e-9 on the reference
+    /// trike — a property of the tire data, not of the model
+    /// (`the_combined_slip_shift_is_the_tires_only_mirror_asymmetry`,
+    /// docs/routes.md).
     #[test]
     #[ignore = "release: route runs"]
     fn left_and_right_lane_changes_mirror_each_other() {
@@ -886,9 +919,14 @@ mod tests {
         let d = mirror_difference(&bicycle, 5.0);
         eprintln!("mirror, benchmark bicycle: worst relative difference {d:.2e}");
         assert_eq!(d, 0.0);
+        for f in TRIKES {
+            let d = mirror_difference(&on_centred_tires(f), 30.0 / 3.6);
+            eprintln!("mirror, {f} on centred tires: worst relative difference {d:.2e}");
+            assert!(d < 1e-9, "{f}: {d:e}");
+        }
         let d = mirror_difference(&vehicle(TRIKES[1]), 30.0 / 3.6);
-        eprintln!("mirror, reference trike: worst relative difference {d:.2e}");
-        assert!(d < 1e-8, "{d:e}");
+        eprintln!("mirror, reference trike on its tires (r_By3 = -0.059): {d:.2e}");
+        assert!(d > 1e-10 && d < 1e-7, "{d:e}");
     }
 
     /// Every shipped route at every default speed, both trikes: every lane
