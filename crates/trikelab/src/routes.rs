@@ -897,7 +897,10 @@ mod tests {
             .unwrap()
             .replace("\"../tires/", &format!("\"{}/", dir.display()));
         let v = crate::spec::parse_str(&text, &f).unwrap();
-        RouteVehicle::from_vehicle(&v).unwrap()
+        // The tire sets are read when the vehicle is lowered.
+        let v = RouteVehicle::from_vehicle(&v).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        v
     }
 
     /// A left-hand and a right-hand lane change mirror each other: torque,

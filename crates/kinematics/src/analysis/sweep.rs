@@ -208,6 +208,33 @@ fn line(n: usize, max: f64) -> Vec<f64> {
 /// A grid's (travels, steers) and the column nearest straight ahead.
 type Grid = ((usize, usize), usize);
 
+/// Rows × columns of steps, row-major, with the shape and the column
+/// nearest the design position (each row is solved outwards from it).
+fn rows_of_steps(
+    rig: &Rig,
+    what: &str,
+    rows: &[f64],
+    cols: &[f64],
+    step: impl Fn(f64, f64) -> Step,
+) -> Result<(Vec<Step>, Grid), AnalysisError> {
+    if rows.len() * cols.len() > MAX_POSES {
+        return Err(request(
+            rig,
+            format!(
+                "{what} of {} × {} poses; at most {MAX_POSES}",
+                rows.len(),
+                cols.len()
+            ),
+        ));
+    }
+    let steps = rows
+        .iter()
+        .flat_map(|&r| cols.iter().map(move |&c| (r, c)))
+        .map(|(r, c)| step(r, c))
+        .collect();
+    Ok((steps, ((rows.len(), cols.len()), nearest_zero(cols))))
+}
+
 /// The poses of a sweep, with (grid shape, middle column) for grids.
 fn steps(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<(Vec<Step>, Grid), AnalysisError> {
     let nw = rig.linkage.wheels.len();
@@ -255,47 +282,21 @@ fn steps(rig: &Rig, kind: Kind, ranges: &Ranges) -> Result<(Vec<Step>, Grid), An
             // One tilt sweep per handlebar angle (straight ahead unless a
             // steer range is given), handlebar-major.
             let bars = ranges.steer.map_or_else(|| vec![0.0], range_values);
-            if bars.len() * rolls.len() > MAX_POSES {
-                return Err(request(
-                    rig,
-                    format!(
-                        "{} handlebar angles × {} tilts; at most {MAX_POSES} poses",
-                        bars.len(),
-                        rolls.len()
-                    ),
-                ));
-            }
-            let blocks = ((bars.len(), rolls.len()), nearest_zero(&rolls));
-            let steps = bars
-                .iter()
-                .flat_map(|&d| {
-                    rolls.iter().map(move |&p| Step {
-                        steer: d,
-                        travel: vec![f64::NAN; nw],
-                        tilt: Some(p),
-                    })
-                })
-                .collect();
-            return Ok((steps, blocks));
+            return rows_of_steps(
+                rig,
+                "a tilt sweep per handlebar angle",
+                &bars,
+                &rolls,
+                |d, p| Step {
+                    steer: d,
+                    travel: vec![f64::NAN; nw],
+                    tilt: Some(p),
+                },
+            );
         }
         Kind::Grid if lock > 0.0 => {
             let (ts, ds) = (travels(30), steers(20));
-            if ts.len() * ds.len() > MAX_POSES {
-                return Err(request(
-                    rig,
-                    format!(
-                        "a grid of {} × {} poses; at most {MAX_POSES}",
-                        ts.len(),
-                        ds.len()
-                    ),
-                ));
-            }
-            let grid = ((ts.len(), ds.len()), nearest_zero(&ds));
-            let steps = ts
-                .iter()
-                .flat_map(|t| ds.iter().map(|d| at(*d, vec![*t; nw])))
-                .collect();
-            return Ok((steps, grid));
+            return rows_of_steps(rig, "a grid", &ts, &ds, |t, d| at(d, vec![t; nw]));
         }
         _ => {
             return Err(request(

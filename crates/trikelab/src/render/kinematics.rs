@@ -542,23 +542,17 @@ pub fn sweep_plots(
             steer_plot(s, &names, rows, rear_contact_x_m),
         )],
         SweepKind::Tilt => {
-            // One tilt sweep per handlebar angle: a series per wheel and
-            // angle when there are several.
-            let mut bars: Vec<f64> = Vec::new();
-            for r in rows {
-                if bars.last() != Some(&r.steer_input) {
-                    bars.push(r.steer_input);
-                }
-            }
-            let series: Vec<Series> = if bars.len() > 1 {
-                bars.iter()
-                    .flat_map(|&b| {
-                        let block: Vec<SweepRow> = rows
-                            .iter()
-                            .filter(|r| r.steer_input == b)
-                            .cloned()
-                            .collect();
-                        per_wheel(&names, &block, &|r, _| r.tilt_deg, &|w| w.camber_deg)
+            // One tilt sweep per handlebar angle, handlebar-major: a series
+            // per wheel and angle when there are several.
+            let blocks: Vec<&[SweepRow]> = rows
+                .chunk_by(|a, b| a.steer_input == b.steer_input)
+                .collect();
+            let series: Vec<Series> = if blocks.len() > 1 {
+                blocks
+                    .iter()
+                    .flat_map(|block| {
+                        let b = block[0].steer_input;
+                        per_wheel(&names, block, &|r, _| r.tilt_deg, &|w| w.camber_deg)
                             .into_iter()
                             .map(move |mut x| {
                                 x.name = format!("{}, handlebar {b}", x.name);
