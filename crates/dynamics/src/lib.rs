@@ -192,10 +192,11 @@ pub enum DynamicsError {
     /// a lateral acceleration below the one asked for: the turn asked
     /// for lies beyond a limit of the vehicle, named in `why`.
     #[error(
-        "no steady turn at {:.1} km/h on the {radius_m} m circle ({:.2} m/s²): the steady turns end at {reached_lateral_accel_mps2:.2} m/s² and {:.1}° of roll, where {why}",
+        "no steady turn at {:.1} km/h on the {radius_m} m circle ({:.2} m/s²): the steady turns end at {reached_lateral_accel_mps2:.2} m/s² and {:.1}° of roll, where {}",
         speed_mps * 3.6,
         speed_mps * speed_mps / radius_m.abs(),
-        reached_roll_rad.to_degrees().abs()
+        reached_roll_rad.to_degrees().abs(),
+        trim::describe_limits(why)
     )]
     NoSteadyTurn {
         /// Speed asked for, m/s.
@@ -206,10 +207,11 @@ pub enum DynamicsError {
         reached_lateral_accel_mps2: f64,
         /// Roll at the last steady turn found, rad.
         reached_roll_rad: f64,
-        /// Why the continuation stopped there: a motion limit reached
-        /// (named), a saturated tire (named), the linkage not assembling,
-        /// or Newton finding no steady state.
-        why: String,
+        /// Why the continuation stopped there, every reason found at the
+        /// last steady turn ([`trim::TurnLimit`]): a joint or spring on its
+        /// stop, a saturated tire, a lifting wheel, a lean that no longer
+        /// grows, the linkage not assembling, or Newton stalling.
+        why: Vec<trim::TurnLimit>,
     },
     /// An option of a computation is out of range.
     #[error("invalid option: {0}")]

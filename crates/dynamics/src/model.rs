@@ -400,6 +400,8 @@ pub struct Model {
     stops: Vec<(JointStop, usize)>,
     gravity: f64,
     n_internal: usize,
+    /// Per internal coordinate: its joint and whether it is a slide.
+    internal_joints: Vec<(String, bool)>,
     dependent_coords: Vec<usize>,
     independent_coords: Vec<usize>,
     dependent_speeds: Vec<usize>,
@@ -742,6 +744,14 @@ impl Model {
             });
         }
         let n_internal = drivers.len();
+        let internal_joints = spec
+            .coordinates
+            .iter()
+            .map(|c| match c {
+                InternalCoordinate::JointAngle { joint } => (joint.clone(), false),
+                InternalCoordinate::JointSlide { joint } => (joint.clone(), true),
+            })
+            .collect();
         let plan = SolvePlan::new(
             &linkage,
             &PoseInput {
@@ -762,6 +772,7 @@ impl Model {
             stops: Vec::new(),
             gravity,
             n_internal,
+            internal_joints,
             dependent_coords: Vec::new(),
             independent_coords: Vec::new(),
             dependent_speeds: Vec::new(),
@@ -896,6 +907,19 @@ impl Model {
                 }
             })
             .collect()
+    }
+
+    /// The joint of internal coordinate `k` and whether the coordinate is
+    /// its slide (m) rather than its angle (rad); `None` out of range.
+    pub fn internal_joint(&self, k: usize) -> Option<(&str, bool)> {
+        self.internal_joints
+            .get(k)
+            .map(|(j, slide)| (j.as_str(), *slide))
+    }
+
+    /// Number of internal coordinates (the linkage's joint coordinates).
+    pub fn n_internal(&self) -> usize {
+        self.n_internal
     }
 
     /// Number of wheels.

@@ -86,9 +86,10 @@ const CONTINUATION_STEP_MPS2: f64 = 1.0;
 /// down to 1/64 of that. When even the smallest step fails, the turn
 /// asked for lies beyond the vehicle's limit:
 /// [`DynamicsError::NoSteadyTurn`] gives the lateral acceleration and
-/// roll of the last steady turn found and why it ends there (a joint
-/// stop engaged, a tire saturated, the linkage not assembling, or Newton
-/// stalling).
+/// roll of the last steady turn found and every reason read off it
+/// ([`TurnLimit`]): a joint or a spring on its stop, a saturated tire, a
+/// lifting wheel, a lean that stopped growing, the linkage not
+/// assembling, or — none of these — Newton stalling.
 pub fn steady_turn(
     model: &Model,
     spec: &TurnSpec,
@@ -110,6 +111,8 @@ pub fn steady_turn(
         ..spec.clone()
     };
     let mut t = newton_turn(model, &straight, None)?;
+    let straight_trim = t.clone();
+    let mut before: Option<Trim> = None;
     let mut iterations = t.iterations;
     // Continuation in curvature, κ = λ/R with λ from 0 to 1: a step that
     // fails is halved (down to 1/64 of the first), one that succeeds lets
@@ -125,12 +128,19 @@ pub fn steady_turn(
         match newton_turn(model, &step, Some(&t)) {
             Ok(tn) => {
                 iterations += tn.iterations;
-                t = tn;
+                before = Some(std::mem::replace(&mut t, tn));
                 lam = next;
                 dlam = (2.0 * dlam).min(first);
             }
             Err(_) if dlam > first / 64.0 => dlam *= 0.5,
-            Err(e) => return Err(turn_limit(model, spec, &t, &e)),
+            Err(e) => {
+                let seen = Seen {
+                    straight: &straight_trim,
+                    before: before.as_ref(),
+                    last: &t,
+                };
+                return Err(turn_limit(model, spec, &seen, &e));
+            }
         }
     }
     t.iterations = iterations;
@@ -143,41 +153,279 @@ const SATURATION_PROBE_RAD: f64 = 1e-4;
 /// less than this fraction of its cornering stiffness at zero slip.
 const SATURATION_FRACTION: f64 = 0.05;
 
-/// The error for a turn beyond the last steady turn `t` found on the way
-/// to `spec`, with the reason read off `t` and the failure `e` of the
-/// next step: a joint stop engaged, a tire saturated, the linkage not
-/// assembling, or Newton stalling.
-fn turn_limit(model: &Model, spec: &TurnSpec, t: &Trim, e: &DynamicsError) -> DynamicsError {
+/// Why the steady turns end where they do: one reason found at the last
+/// steady turn of the continuation ([`DynamicsError::NoSteadyTurn`]
+/// lists every one found).
+#[derive(Debug, Clone, PartialEq)]
+pub enum TurnLimit {
+    /// A joint sits beyond its motion limit (`[[front.limits]]`): angle
+    /// and limit in rad, or in m for a slide.
+    JointStop {
+        /// The joint.
+        joint: String,
+        /// Its coordinate at the last steady turn.
+        value: f64,
+        /// The limit it is beyond.
+        limit: f64,
+        /// Whether the coordinate is a slide (m) rather than an angle.
+        slide: bool,
+    },
+    /// A spring is on its bump or rebound stop.
+    SpringStop {
+        /// The spring.
+        element: String,
+        /// Its length at the last steady turn, m.
+        length_m: f64,
+        /// The stop's length, m.
+        stop_m: f64,
+        /// Bump (shorter than the stop) rather than rebound.
+        bump: bool,
+    },
+    /// A tire's side force no longer grows with its side slip.
+    TireSaturated {
+        /// The wheel.
+        wheel: String,
+        /// Its side slip angle, rad.
+        slip_rad: f64,
+    },
+    /// A wheel is lifting: its load has fallen below
+    /// [`WHEEL_LIFT_FRACTION`] of its load in straight running (the
+    /// vehicle is capsizing off it).
+    WheelLift {
+        /// The wheel.
+        wheel: String,
+        /// Its load at the last steady turn, N.
+        load_n: f64,
+        /// Its load in straight running at the same speed, N.
+        straight_load_n: f64,
+    },
+    /// The lean has stopped growing with the lateral acceleration: over
+    /// the last step the roll grew at less than [`LEAN_GAIN_FRACTION`] of
+    /// the rate of a point mass's `atan(a/g)`. The mechanism leans no
+    /// further, typically because its linkage has turned far from design;
+    /// the internal joints turned furthest are named.
+    LeanLimit {
+        /// Roll gained per lateral acceleration over the last step,
+        /// rad per m/s².
+        roll_gain: f64,
+        /// The point mass's `g/(g² + a²)` at the last steady turn.
+        point_mass_gain: f64,
+        /// The internal joint angles (rad) furthest from design, largest
+        /// first (at most three).
+        joints: Vec<(String, f64)>,
+    },
+    /// The linkage does not assemble a little further.
+    NotAssembling(String),
+    /// Newton finds no steady state a little further and no reason above
+    /// was found (largest generalised force left, N or N·m).
+    NewtonStall {
+        /// Largest generalised force left.
+        residual: f64,
+    },
+    /// The next step failed otherwise.
+    NextStep(String),
+}
+
+impl std::fmt::Display for TurnLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TurnLimit::JointStop {
+                joint,
+                value,
+                limit,
+                slide: false,
+            } => write!(
+                f,
+                "joint `{joint}` is on its motion limit ({:.1}°, limit {:.1}°)",
+                value.to_degrees(),
+                limit.to_degrees()
+            ),
+            TurnLimit::JointStop {
+                joint,
+                value,
+                limit,
+                slide: true,
+            } => write!(
+                f,
+                "joint `{joint}` is on its motion limit ({:.1} mm, limit {:.1} mm)",
+                value * 1e3,
+                limit * 1e3
+            ),
+            TurnLimit::SpringStop {
+                element,
+                length_m,
+                stop_m,
+                bump,
+            } => write!(
+                f,
+                "spring `{element}` is on its {} stop ({:.1} mm, stop at {:.1} mm)",
+                if *bump { "bump" } else { "rebound" },
+                length_m * 1e3,
+                stop_m * 1e3
+            ),
+            TurnLimit::TireSaturated { wheel, slip_rad } => write!(
+                f,
+                "tire of `{wheel}` is saturated (side slip {:.1}°: its lateral force no longer grows with slip)",
+                slip_rad.to_degrees()
+            ),
+            TurnLimit::WheelLift {
+                wheel,
+                load_n,
+                straight_load_n,
+            } => write!(
+                f,
+                "wheel `{wheel}` is lifting (load {load_n:.0} N, {straight_load_n:.0} N in straight running): the vehicle capsizes off it"
+            ),
+            TurnLimit::LeanLimit {
+                roll_gain,
+                point_mass_gain,
+                joints,
+            } => {
+                let per = |x: f64| x.to_degrees();
+                write!(
+                    f,
+                    "the lean stops growing (roll {:+.2}°/(m/s²) over the last step, against {:.2}°/(m/s²) for a point mass): the mechanism leans no further",
+                    per(*roll_gain),
+                    per(*point_mass_gain)
+                )?;
+                if !joints.is_empty() {
+                    let list: Vec<String> = joints
+                        .iter()
+                        .map(|(j, a)| format!("`{j}` {:+.1}°", a.to_degrees()))
+                        .collect();
+                    write!(f, " (turned furthest from design: {})", list.join(", "))?;
+                }
+                Ok(())
+            }
+            TurnLimit::NotAssembling(s) => write!(f, "the linkage does not assemble beyond ({s})"),
+            TurnLimit::NewtonStall { residual } => write!(
+                f,
+                "Newton finds no steady state a little further (generalised force {residual:.3e} left)"
+            ),
+            TurnLimit::NextStep(s) => write!(f, "the next step fails: {s}"),
+        }
+    }
+}
+
+/// The reasons of a [`DynamicsError::NoSteadyTurn`], joined by `; `.
+pub fn describe_limits(why: &[TurnLimit]) -> String {
+    let parts: Vec<String> = why.iter().map(ToString::to_string).collect();
+    parts.join("; ")
+}
+
+/// A wheel counts as lifting below this fraction of its straight-running
+/// load.
+pub const WHEEL_LIFT_FRACTION: f64 = 0.1;
+/// The lean counts as no longer growing when the roll gained per lateral
+/// acceleration falls below this fraction of a point mass's.
+pub const LEAN_GAIN_FRACTION: f64 = 0.25;
+
+/// The trims a failed continuation saw: straight running, the last steady
+/// turn and the one before it.
+struct Seen<'a> {
+    straight: &'a Trim,
+    before: Option<&'a Trim>,
+    last: &'a Trim,
+}
+
+/// The error for a turn beyond the last steady turn found on the way to
+/// `spec`, with every reason read off the trims seen and the failure `e`
+/// of the next step.
+fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError) -> DynamicsError {
+    let t = seen.last;
     let mut why = Vec::new();
-    for (joint, x, limit) in model.engaged_stops(&t.q) {
-        why.push(format!(
-            "joint `{joint}` is on its motion limit ({:.1}°, limit {:.1}°)",
-            x.to_degrees(),
-            limit.to_degrees()
-        ));
+    let first_internal = model.internal(0);
+    for (joint, value, limit) in model.engaged_stops(&t.q) {
+        let slide = (0..model.n_internal())
+            .filter_map(|k| model.internal_joint(k))
+            .find(|(j, _)| *j == joint)
+            .is_some_and(|(_, s)| s);
+        why.push(TurnLimit::JointStop {
+            joint,
+            value,
+            limit,
+            slide,
+        });
+    }
+    if let Ok(states) = model.element_states(&t.q, &t.u) {
+        for (el, st) in model.elements().iter().zip(&states) {
+            let Some(stops) = &el.stops else { continue };
+            let l = st[0];
+            if l < stops.min_length_m {
+                why.push(TurnLimit::SpringStop {
+                    element: el.name.clone(),
+                    length_m: l,
+                    stop_m: stops.min_length_m,
+                    bump: true,
+                });
+            } else if l > stops.max_length_m {
+                why.push(TurnLimit::SpringStop {
+                    element: el.name.clone(),
+                    length_m: l,
+                    stop_m: stops.max_length_m,
+                    bump: false,
+                });
+            }
+        }
     }
     why.extend(saturated_tires(model, t));
+    for (w, s) in t.wheels.iter().zip(&seen.straight.wheels) {
+        if s.fz_n > 0.0 && w.fz_n < WHEEL_LIFT_FRACTION * s.fz_n {
+            why.push(TurnLimit::WheelLift {
+                wheel: w.wheel.clone(),
+                load_n: w.fz_n,
+                straight_load_n: s.fz_n,
+            });
+        }
+    }
+    if let Some(b) = seen.before {
+        let da = t.lateral_accel_mps2.abs() - b.lateral_accel_mps2.abs();
+        if da > 0.0 {
+            let g = model.gravity();
+            let a = t.lateral_accel_mps2.abs();
+            let gain = (t.roll_rad.abs() - b.roll_rad.abs()) / da;
+            let point_mass = g / (g * g + a * a);
+            if gain < LEAN_GAIN_FRACTION * point_mass {
+                let mut joints: Vec<(String, f64)> = (0..model.n_internal())
+                    .filter_map(|k| {
+                        let (j, slide) = model.internal_joint(k)?;
+                        let x = *t.q.get(first_internal + k)?;
+                        (!slide).then(|| (j.to_string(), x))
+                    })
+                    .collect();
+                joints.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
+                joints.truncate(3);
+                why.push(TurnLimit::LeanLimit {
+                    roll_gain: gain,
+                    point_mass_gain: point_mass,
+                    joints,
+                });
+            }
+        }
+    }
     match e {
-        DynamicsError::Solve(s) => why.push(format!("the linkage does not assemble beyond ({s})")),
-        DynamicsError::NoSteadyState { residual, .. } if why.is_empty() => why.push(format!(
-            "Newton finds no steady state a little further (generalised force {residual:.3e} left)"
-        )),
+        DynamicsError::Solve(s) => why.push(TurnLimit::NotAssembling(s.to_string())),
+        DynamicsError::NoSteadyState { residual, .. } if why.is_empty() => {
+            why.push(TurnLimit::NewtonStall {
+                residual: *residual,
+            })
+        }
         DynamicsError::NoSteadyState { .. } => {}
-        other => why.push(format!("the next step fails: {other}")),
+        other => why.push(TurnLimit::NextStep(other.to_string())),
     }
     DynamicsError::NoSteadyTurn {
         speed_mps: spec.speed_mps,
         radius_m: spec.radius_m,
         reached_lateral_accel_mps2: t.lateral_accel_mps2.abs(),
         reached_roll_rad: t.roll_rad,
-        why: why.join("; "),
+        why,
     }
 }
 
 /// The tires of `t` whose lateral force has stopped growing with slip:
 /// `∂F_y/∂α` at the trim's slip below [`SATURATION_FRACTION`] of its
 /// value at zero slip (same load, camber and longitudinal slip).
-fn saturated_tires(model: &Model, t: &Trim) -> Vec<String> {
+fn saturated_tires(model: &Model, t: &Trim) -> Vec<TurnLimit> {
     let nw = model.n_wheels();
     if model.n_aux() != 2 * nw || t.aux.len() != 2 * nw {
         return Vec::new();
@@ -203,11 +451,13 @@ fn saturated_tires(model: &Model, t: &Trim) -> Vec<String> {
             && s0 != 0.0
             && s / s0 < SATURATION_FRACTION
         {
-            out.push(format!(
-                "tire of `{}` is saturated (side slip {:.1}°: its lateral force no longer grows with slip)",
-                t.wheels.get(w).map_or("?", |s| s.wheel.as_str()),
-                alpha.atan().to_degrees()
-            ));
+            out.push(TurnLimit::TireSaturated {
+                wheel: t
+                    .wheels
+                    .get(w)
+                    .map_or_else(|| format!("wheel {w}"), |s| s.wheel.clone()),
+                slip_rad: alpha.atan(),
+            });
         }
     }
     out

@@ -477,7 +477,17 @@ mod trim_research_tests {
             panic!("{e}")
         };
         assert!((1.4..2.4).contains(&a), "{e}");
-        assert!(why.contains("`colink_pivot` is on its motion limit"), "{e}");
+        assert!(
+            why.iter().any(|l| matches!(l,
+                trike_dynamics::trim::TurnLimit::JointStop { joint, slide: false, .. }
+                    if joint == "colink_pivot")),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .contains("`colink_pivot` is on its motion limit"),
+            "{e}"
+        );
         // The same turn to the right: the same limit, mirrored.
         let e2 = trike_dynamics::trim::steady_turn(&m, &spec(30.0, -20.0, "steer_pivot"), None)
             .unwrap_err();
@@ -489,6 +499,80 @@ mod trim_research_tests {
             panic!("{e2}")
         };
         assert!((a - a2).abs() < 1e-6 * a, "{a} vs {a2}");
+    }
+
+    /// Issue 15's lean limit of a front end whose arms are short for its
+    /// track. The reference trike with its shock's eyes above the arms'
+    /// pivots (tilting then leaves the shock's length alone) and its drop
+    /// pin below the tie-rod balls (docs/vehicles.md) trims to about 30°
+    /// of lean, and there the lean stops growing with the lateral
+    /// acceleration: its 135 mm arms span less than the 230 mm half-track,
+    /// so they turn much further than the body leans (the inner upper arm
+    /// about 60°). The reason reported is that lean limit, naming both
+    /// upper-arm pivots, with no tire saturated and no stop engaged — not
+    /// the tire saturation the limit was first taken for.
+    #[test]
+    #[ignore = "Newton on a trike: run in release"]
+    fn short_arms_end_the_lean_and_the_error_names_the_linkage() {
+        use trike_dynamics::trim::TurnLimit;
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/reference_2f1r.toml");
+        let mut text = std::fs::read_to_string(&f).unwrap();
+        for (from, to) in [
+            (
+                "shock_mount  = { xyz = [-15, 85, 246.25]",
+                "shock_mount  = { xyz = [-15, 60, 246.25]",
+            ),
+            (
+                "drop_pivot   = [-120, 0, 330]",
+                "drop_pivot   = [-62.12, 0, 200]",
+            ),
+        ] {
+            assert!(text.contains(from), "{from}");
+            text = text.replace(from, to);
+        }
+        let v = crate::spec::parse_str(&text, &f).unwrap();
+        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
+        let spec = trike_dynamics::trim::TurnSpec {
+            speed_mps: 40.0 / 3.6,
+            radius_m: 16.0,
+            steer_joint: "steer_pivot".into(),
+            drive_wheel: "rear".into(),
+        };
+        let e = trike_dynamics::trim::steady_turn(&m, &spec, None).unwrap_err();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2: a,
+            reached_roll_rad: roll,
+            ref why,
+            ..
+        } = e
+        else {
+            panic!("{e}")
+        };
+        assert!((5.0..6.2).contains(&a), "{e}");
+        assert!((27.0..33.0).contains(&roll.abs().to_degrees()), "{e}");
+        let Some(TurnLimit::LeanLimit { joints, .. }) = why
+            .iter()
+            .find(|l| matches!(l, TurnLimit::LeanLimit { .. }))
+        else {
+            panic!("no lean limit: {e}")
+        };
+        for arm in ["uarm_pivot_l", "uarm_pivot_r"] {
+            let (_, angle) = joints.iter().find(|(j, _)| j == arm).unwrap();
+            assert!(
+                angle.abs() > roll.abs(),
+                "{arm} {angle} vs roll {roll}: {e}"
+            );
+        }
+        assert!(
+            !why.iter().any(|l| matches!(
+                l,
+                TurnLimit::TireSaturated { .. }
+                    | TurnLimit::JointStop { .. }
+                    | TurnLimit::SpringStop { .. }
+            )),
+            "{e}"
+        );
     }
 
     /// The co-link finding of issue 15: without centring the research
