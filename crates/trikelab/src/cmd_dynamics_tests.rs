@@ -501,6 +501,43 @@ mod trim_research_tests {
         assert!((a - a2).abs() < 1e-6 * a, "{a} vs {a2}");
     }
 
+    /// The trim report carries the limit as data (`trike trim --format
+    /// json`'s `limit`): the research trike's curve on 20 m keeps the trims
+    /// at 10 and 20 km/h, stops at 30 km/h and names the co-link's stop in
+    /// degrees, with the roll signed as the rows' (a left turn leans
+    /// negative, docs/conventions.md).
+    #[test]
+    #[ignore = "Newton on a trike: run in release"]
+    fn the_trim_report_gives_the_limit_as_data() {
+        use crate::vehicle::dynamics::{TrimOptions, TurnLimitReason};
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/research_2f1r.toml");
+        let v = crate::Vehicle::load(&f).unwrap();
+        let r = v
+            .trim(&TrimOptions {
+                speeds_kmh: vec![10.0, 20.0, 30.0, 40.0],
+                radius_m: 20.0,
+                drive_wheel: None,
+                modes: false,
+            })
+            .unwrap();
+        assert_eq!(r.trims.len(), 2);
+        let l = r.limit.as_ref().unwrap();
+        assert_eq!(l.speed_kmh, 30.0);
+        assert_eq!(l.radius_m, 20.0);
+        assert!((1.4..2.4).contains(&l.reached_lateral_accel_mps2), "{l:?}");
+        assert!(l.reached_roll_deg < -5.0, "{l:?}");
+        assert!(
+            l.reasons.iter().any(|x| matches!(x,
+                TurnLimitReason::JointStop { joint, value, limit, unit: "deg" }
+                    if joint == "colink_pivot" && (*limit + 5.0).abs() < 1e-9 && *value < -4.99 && *value > -6.0)),
+            "{l:?}"
+        );
+        assert!(r.failed.as_deref().unwrap().contains("`colink_pivot`"));
+        let json = crate::render::dynamics::trim_json(&r).unwrap();
+        assert!(json.contains("\"kind\": \"joint_stop\""), "{json}");
+    }
+
     /// Issue 15's lean limit of a front end whose arms are short for its
     /// track. The reference trike with its shock's eyes above the arms'
     /// pivots (tilting then leaves the shock's length alone) and its drop

@@ -17,7 +17,7 @@ pub mod kick;
 pub mod names;
 pub mod stability;
 
-pub use circle::{CircleOptions, SteadyCircle, TrimRow, steady_circle};
+pub use circle::{CircleOptions, CircleStop, SteadyCircle, TrimFailure, TrimRow, steady_circle};
 pub use kick::{ChannelTable, KickOptions, SpeedHoldOptions, channel_table, kick_run};
 pub use names::{coordinate_name, rate_name, unique_names};
 pub use stability::{Stability, StabilityOptions, stability};

@@ -253,9 +253,179 @@ pub struct TrimReport {
     pub trims: Vec<TrimRowReport>,
     /// Why the curve ended early, naming the speed.
     pub failed: Option<String>,
+    /// The same as data when the curve ran into a limit of the vehicle
+    /// (no steady turn at that speed and radius): where the steady turns
+    /// end and every reason found there.
+    pub limit: Option<TurnLimitReport>,
     /// Gravity, m/s².
     #[serde(skip)]
     pub gravity_mps2: f64,
+}
+
+/// Where the steady turns end on the way to a turn beyond the vehicle's
+/// limit, and why ([`trike_dynamics::trim::TurnLimit`]), in the report's
+/// units (deg, mm; signs as the trim rows').
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TurnLimitReport {
+    /// Speed asked for, km/h.
+    pub speed_kmh: f64,
+    /// Radius asked for, m (positive turning left).
+    pub radius_m: f64,
+    /// Largest lateral acceleration reached (magnitude), m/s².
+    pub reached_lateral_accel_mps2: f64,
+    /// Roll of the last steady turn found, deg.
+    pub reached_roll_deg: f64,
+    /// Every reason found at the last steady turn.
+    pub reasons: Vec<TurnLimitReason>,
+}
+
+/// One reason of a [`TurnLimitReport`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum TurnLimitReason {
+    /// A joint beyond its motion limit (`unit`: `deg` or `mm`).
+    JointStop {
+        /// The joint.
+        joint: String,
+        /// Its coordinate.
+        value: f64,
+        /// The limit it is beyond.
+        limit: f64,
+        /// `deg` (an angle) or `mm` (a slide).
+        unit: &'static str,
+    },
+    /// A spring on its bump or rebound stop.
+    SpringStop {
+        /// The spring.
+        spring: String,
+        /// Its length, mm.
+        length_mm: f64,
+        /// The stop's length, mm.
+        stop_mm: f64,
+        /// `bump` or `rebound`.
+        stop: &'static str,
+    },
+    /// A tire whose side force no longer grows with slip.
+    TireSaturated {
+        /// The wheel.
+        wheel: String,
+        /// Its side slip, deg.
+        slip_deg: f64,
+    },
+    /// A wheel whose load fell below a tenth of its straight-running load.
+    WheelLift {
+        /// The wheel.
+        wheel: String,
+        /// Its load, N.
+        load_n: f64,
+        /// Its load in straight running, N.
+        straight_load_n: f64,
+    },
+    /// The lean stopped growing with the lateral acceleration.
+    LeanLimit {
+        /// Roll gained per lateral acceleration over the last step,
+        /// deg per m/s² (of the roll's magnitude).
+        roll_gain_deg_per_mps2: f64,
+        /// A point mass's, deg per m/s².
+        point_mass_gain_deg_per_mps2: f64,
+        /// The internal joints turned furthest from design, deg.
+        joints: Vec<JointAngle>,
+    },
+    /// The linkage does not assemble a little further.
+    NotAssembling {
+        /// The pose solver's message.
+        message: String,
+    },
+    /// Newton finds no steady state a little further, for no reason above.
+    NewtonStall {
+        /// Largest generalised force left, N or N·m.
+        residual: f64,
+    },
+    /// The next step failed otherwise.
+    NextStep {
+        /// The failure.
+        message: String,
+    },
+}
+
+/// A joint's angle from design.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JointAngle {
+    /// The joint.
+    pub joint: String,
+    /// Its angle from design, deg.
+    pub angle_deg: f64,
+}
+
+impl TurnLimitReason {
+    /// The report's form of one [`trike_dynamics::trim::TurnLimit`].
+    pub fn from_limit(l: &trike_dynamics::trim::TurnLimit) -> TurnLimitReason {
+        use trike_dynamics::trim::TurnLimit as L;
+        match l {
+            L::JointStop {
+                joint,
+                value,
+                limit,
+                slide,
+            } => {
+                let (f, unit) = if *slide {
+                    (1e3, "mm")
+                } else {
+                    (180.0 / std::f64::consts::PI, "deg")
+                };
+                TurnLimitReason::JointStop {
+                    joint: joint.clone(),
+                    value: value * f,
+                    limit: limit * f,
+                    unit,
+                }
+            }
+            L::SpringStop {
+                element,
+                length_m,
+                stop_m,
+                bump,
+            } => TurnLimitReason::SpringStop {
+                spring: element.clone(),
+                length_mm: length_m * 1e3,
+                stop_mm: stop_m * 1e3,
+                stop: if *bump { "bump" } else { "rebound" },
+            },
+            L::TireSaturated { wheel, slip_rad } => TurnLimitReason::TireSaturated {
+                wheel: wheel.clone(),
+                slip_deg: slip_rad.to_degrees(),
+            },
+            L::WheelLift {
+                wheel,
+                load_n,
+                straight_load_n,
+            } => TurnLimitReason::WheelLift {
+                wheel: wheel.clone(),
+                load_n: *load_n,
+                straight_load_n: *straight_load_n,
+            },
+            L::LeanLimit {
+                roll_gain,
+                point_mass_gain,
+                joints,
+            } => TurnLimitReason::LeanLimit {
+                roll_gain_deg_per_mps2: roll_gain.to_degrees(),
+                point_mass_gain_deg_per_mps2: point_mass_gain.to_degrees(),
+                joints: joints
+                    .iter()
+                    .map(|(j, a)| JointAngle {
+                        joint: j.clone(),
+                        angle_deg: a.to_degrees(),
+                    })
+                    .collect(),
+            },
+            L::NotAssembling(m) => TurnLimitReason::NotAssembling { message: m.clone() },
+            L::NewtonStall { residual } => TurnLimitReason::NewtonStall {
+                residual: *residual,
+            },
+            L::NextStep(m) => TurnLimitReason::NextStep { message: m.clone() },
+        }
+    }
 }
 
 /// What [`Vehicle::simulate`] runs.
@@ -392,6 +562,22 @@ impl Vehicle {
             vehicle: self.name().to_string(),
             radius_m: opts.radius_m,
             trims,
+            limit: c.failed.as_ref().and_then(|f| match &f.failure {
+                analysis::TrimFailure::Limit(trike_dynamics::DynamicsError::NoSteadyTurn {
+                    radius_m,
+                    reached_lateral_accel_mps2,
+                    reached_roll_rad,
+                    why,
+                    ..
+                }) => Some(TurnLimitReport {
+                    speed_kmh: opts.speeds_kmh.get(f.index).copied().unwrap_or(0.0),
+                    radius_m: *radius_m,
+                    reached_lateral_accel_mps2: *reached_lateral_accel_mps2,
+                    reached_roll_deg: reached_roll_rad.to_degrees(),
+                    reasons: why.iter().map(TurnLimitReason::from_limit).collect(),
+                }),
+                _ => None,
+            }),
             failed: c
                 .failed
                 .map(|f| f.message(opts.speeds_kmh.get(f.index).copied().unwrap_or(0.0))),
