@@ -105,16 +105,20 @@ fn read_routes(files: &[PathBuf]) -> Result<Vec<(PathBuf, RouteFile)>, String> {
         .collect()
 }
 
-/// One vehicle on every route: its blocks, and whether every run passed.
-/// `Err` is a file that cannot be loaded or a route that cannot be lowered
-/// for it (the command stops); a rider that cannot be designed for a route
-/// is reported and the other routes go on.
-fn drive_vehicle(
+/// A vehicle file loaded for the routes, with the route setups sized for
+/// it. `Err` is a file that cannot be loaded or a route that cannot be
+/// lowered for it (the command stops).
+fn load_vehicle(
     vf: &Path,
     routes: &[(PathBuf, RouteFile)],
-    speeds: Option<&[f64]>,
-    err: &mut dyn Write,
-) -> Result<(Vec<Block>, bool), String> {
+) -> Result<
+    (
+        String,
+        std::sync::Arc<crate::routes::RouteVehicle>,
+        Vec<RouteSetup>,
+    ),
+    String,
+> {
     let lowering = |e: crate::ApiError| match e {
         crate::ApiError::Lowering { file, message, .. } => {
             format!("{}: error: {message}", file.display())
@@ -122,32 +126,71 @@ fn drive_vehicle(
         e => e.to_string(),
     };
     let v = crate::Vehicle::load(vf).map_err(lowering)?;
-    let width = vehicle_width_m(&v.route_vehicle().map_err(lowering)?.spec);
+    let rv = v.route_vehicle().map_err(lowering)?;
+    let width = vehicle_width_m(&rv.spec);
+    let setups = routes
+        .iter()
+        .map(|(f, rf)| setup(f, rf, width))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((v.name().to_string(), rv, setups))
+}
+
+/// Every vehicle on every route, all runs on one pool
+/// ([`crate::routes::drive_groups`]): the blocks in vehicle and route
+/// order, and whether every run passed. A rider that cannot be designed
+/// for a route is reported and the other routes go on.
+fn drive_all(
+    vehicles: &[(
+        PathBuf,
+        String,
+        std::sync::Arc<crate::routes::RouteVehicle>,
+        Vec<RouteSetup>,
+    )],
+    speeds: Option<&[f64]>,
+    err: &mut dyn Write,
+) -> (Vec<Block>, bool) {
+    let speed_lists: Vec<Vec<Vec<f64>>> = vehicles
+        .iter()
+        .map(|(_, _, _, setups)| {
+            setups
+                .iter()
+                .map(|st| speeds.map_or_else(|| st.speeds_mps.clone(), <[f64]>::to_vec))
+                .collect()
+        })
+        .collect();
+    let mut groups = Vec::new();
+    for ((_, _, rv, setups), lists) in vehicles.iter().zip(&speed_lists) {
+        for (st, sp) in setups.iter().zip(lists) {
+            groups.push(crate::routes::DriveGroup {
+                vehicle: rv,
+                setup: st,
+                speeds_mps: sp,
+            });
+        }
+    }
+    let mut results = crate::routes::drive_groups(&groups, crate::routes::threads()).into_iter();
     let mut blocks = Vec::new();
     let mut ok = true;
-    for (f, rf) in routes {
-        let st = setup(f, rf, width)?;
-        let sp = speeds.map_or_else(|| st.speeds_mps.clone(), <[f64]>::to_vec);
-        let runs = match v.drive(&st, &sp, crate::routes::threads()) {
-            Ok(r) => r,
-            Err(e) => {
-                let m = match e {
-                    crate::ApiError::Analysis { message, .. } => message,
-                    e => e.to_string(),
-                };
-                let _ = writeln!(err, "{}: {m}", vf.display());
-                ok = false;
-                continue;
+    for (vf, name, _, setups) in vehicles {
+        for st in setups {
+            match results.next() {
+                Some(Ok(runs)) => {
+                    ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
+                    blocks.push(Block {
+                        vehicle: name.clone(),
+                        setup: st.clone(),
+                        runs,
+                    });
+                }
+                Some(Err(m)) => {
+                    let _ = writeln!(err, "{}: {m}", vf.display());
+                    ok = false;
+                }
+                None => ok = false,
             }
-        };
-        ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
-        blocks.push(Block {
-            vehicle: v.name().to_string(),
-            setup: st,
-            runs,
-        });
+        }
     }
-    Ok((blocks, ok))
+    (blocks, ok)
 }
 
 /// Runs the command (`all`: `trike routes`). Exit 0 when every run
@@ -174,20 +217,17 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
             return crate::cli::EXIT_INVALID;
         }
     };
-    let mut blocks = Vec::new();
-    let mut ok = true;
+    let mut vehicles = Vec::new();
     for vf in &a.files {
-        match drive_vehicle(vf, &routes, speeds.as_deref(), err) {
-            Ok((b, passed)) => {
-                blocks.extend(b);
-                ok &= passed;
-            }
+        match load_vehicle(vf, &routes) {
+            Ok((name, rv, setups)) => vehicles.push((vf.clone(), name, rv, setups)),
             Err(e) => {
                 let _ = writeln!(err, "{e}");
                 return crate::cli::EXIT_INVALID;
             }
         }
     }
+    let (blocks, ok) = drive_all(&vehicles, speeds.as_deref(), err);
     finish(a, &blocks, ok, out, err)
 }
 

@@ -72,17 +72,37 @@ pub fn run_vehicle(
             return r;
         }
     };
-    for (rp, rf) in routes {
-        let st = match setup(rp, rf, vehicle_width_m(&veh.spec)) {
-            Ok(s) => s,
+    // Every route's runs on one pool, the longest first
+    // (`routes::drive_groups`); the results are read in route order.
+    let setups: Vec<Result<(crate::routes::RouteSetup, Vec<f64>), String>> = routes
+        .iter()
+        .map(|(rp, rf)| {
+            setup(rp, rf, vehicle_width_m(&veh.spec)).map(|st| {
+                let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
+                (st, sp)
+            })
+        })
+        .collect();
+    let groups: Vec<crate::routes::DriveGroup> = setups
+        .iter()
+        .filter_map(|x| x.as_ref().ok())
+        .map(|(st, sp)| crate::routes::DriveGroup {
+            vehicle: &veh,
+            setup: st,
+            speeds_mps: sp,
+        })
+        .collect();
+    let mut results = crate::routes::drive_groups(&groups, crate::routes::threads()).into_iter();
+    for x in &setups {
+        let st = match x {
+            Ok((st, _)) => st,
             Err(e) => {
-                r.problems.push(e);
+                r.problems.push(e.clone());
                 continue;
             }
         };
-        let sp = speeds.clone().unwrap_or_else(|| st.speeds_mps.clone());
-        match v.drive(&st, &sp, crate::routes::threads()) {
-            Ok(runs) => {
+        match results.next() {
+            Some(Ok(runs)) => {
                 let mut reps = Vec::new();
                 let mut keep = Vec::new();
                 for run in runs {
@@ -103,8 +123,10 @@ pub fn run_vehicle(
                 }
                 r.routes.push((st.route.name.clone(), reps, keep));
             }
-            Err(crate::ApiError::Analysis { message, .. }) => r.problems.push(message),
-            Err(e) => r.problems.push(e.to_string()),
+            Some(Err(message)) => r.problems.push(message),
+            None => r
+                .problems
+                .push(format!("{}: the runs were not made", st.route.name)),
         }
     }
     r

@@ -535,39 +535,139 @@ pub fn drive_with(
     speeds_mps: &[f64],
     threads: usize,
 ) -> Result<Vec<Result<RouteRun, String>>, String> {
-    let schedule = vehicle.schedule(speeds_mps, &setup.weights)?;
+    let group = DriveGroup {
+        vehicle,
+        setup,
+        speeds_mps,
+    };
+    drive_groups(&[group], threads)
+        .pop()
+        .unwrap_or_else(|| Err("no runs".into()))
+}
+
+/// One vehicle on one route at several speeds, for [`drive_groups`].
+#[derive(Debug, Clone, Copy)]
+pub struct DriveGroup<'a> {
+    /// The vehicle.
+    pub vehicle: &'a RouteVehicle,
+    /// The route and its rider.
+    pub setup: &'a RouteSetup,
+    /// The speeds, m/s.
+    pub speeds_mps: &'a [f64],
+}
+
+/// Several [`drive_with`] calls on one pool of `threads` threads: each
+/// group's gain schedule (one over its speeds), then every run of every
+/// group as a task of its own, the longest first (route length over
+/// speed), so that a long run of one group overlaps the short runs of the
+/// others instead of each group waiting for its slowest run. Per group,
+/// in group order: its runs in speed order, or the error of a schedule
+/// that cannot be designed. The runs are independent, so the results are
+/// the same whatever the thread count and order.
+pub fn drive_groups(
+    groups: &[DriveGroup<'_>],
+    threads: usize,
+) -> Vec<Result<Vec<Result<RouteRun, String>>, String>> {
+    let tasks: usize = groups.iter().map(|g| g.speeds_mps.len()).sum();
+    let nt = threads.min(tasks.max(groups.len())).max(1);
+    if nt == 1 {
+        // On the calling thread (a study's trial, itself one task of a
+        // pool): no pool of its own.
+        return groups
+            .iter()
+            .map(|g| {
+                let sch = g.vehicle.schedule(g.speeds_mps, &g.setup.weights)?;
+                Ok(g.speeds_mps
+                    .iter()
+                    .map(|&v| run_one(g.vehicle, g.setup, &sch, v))
+                    .collect())
+            })
+            .collect();
+    }
+    let work = || {
+        let schedules: Vec<Result<Schedule, String>> = groups
+            .par_iter()
+            .map(|g| g.vehicle.schedule(g.speeds_mps, &g.setup.weights))
+            .collect();
+        let mut jobs: Vec<(usize, usize)> = groups
+            .iter()
+            .enumerate()
+            .filter(|(gi, _)| schedules[*gi].is_ok())
+            .flat_map(|(gi, g)| (0..g.speeds_mps.len()).map(move |k| (gi, k)))
+            .collect();
+        let length = |&(gi, k): &(usize, usize)| {
+            let g = &groups[gi];
+            g.setup.route.end_m / g.speeds_mps[k].abs().max(1e-3)
+        };
+        // Longest first; ties keep group and speed order (a stable sort).
+        jobs.sort_by(|a, b| length(b).total_cmp(&length(a)));
+        let runs: Vec<((usize, usize), Result<RouteRun, String>)> = jobs
+            .par_iter()
+            .with_max_len(1)
+            .map(|&(gi, k)| {
+                let g = &groups[gi];
+                let out = match &schedules[gi] {
+                    Ok(sch) => run_one(g.vehicle, g.setup, sch, g.speeds_mps[k]),
+                    Err(e) => Err(e.clone()),
+                };
+                ((gi, k), out)
+            })
+            .collect();
+        let mut slots: Vec<Vec<Option<Result<RouteRun, String>>>> = groups
+            .iter()
+            .map(|g| (0..g.speeds_mps.len()).map(|_| None).collect())
+            .collect();
+        for ((gi, k), r) in runs {
+            slots[gi][k] = Some(r);
+        }
+        schedules
+            .into_iter()
+            .zip(slots)
+            .map(|(sch, runs)| {
+                sch.map(|_| {
+                    runs.into_iter()
+                        .map(|r| r.unwrap_or_else(|| Err("the run was not made".into())))
+                        .collect()
+                })
+            })
+            .collect()
+    };
+    match rayon::ThreadPoolBuilder::new().num_threads(nt).build() {
+        Ok(pool) => pool.install(work),
+        Err(e) => groups
+            .iter()
+            .map(|_| Err(format!("cannot start {nt} threads: {e}")))
+            .collect(),
+    }
+}
+
+/// One run of [`drive_groups`]: a panic inside it is its error, naming the
+/// route and speed; the other runs go on.
+fn run_one(
+    vehicle: &RouteVehicle,
+    setup: &RouteSetup,
+    schedule: &Schedule,
+    v: f64,
+) -> Result<RouteRun, String> {
     let opts = RouteOptions {
         simulation: setup.simulation,
         drive_wheel: vehicle.drive_wheel.clone(),
         hold_time_constant_s: 1.0,
         max_drive_torque_nm: 500.0,
     };
-    let one = |v: f64| -> Result<RouteRun, String> {
-        // A panic inside one run is that run's error; the others go on.
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_route(&vehicle.model, &setup.route, &schedule, v, &opts)
-        }))
-        .map_err(|p| {
-            let what = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
-            format!("the run panicked: {what}")
-        })
-        .and_then(|r| r.map_err(|e| e.to_string()))
-        .map_err(|e| format!("{} at {:.1} km/h: {e}", setup.route.name, v * 3.6))
-    };
-    let nt = threads.min(speeds_mps.len()).max(1);
-    if nt == 1 {
-        return Ok(speeds_mps.iter().map(|&v| one(v)).collect());
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(nt)
-        .build()
-        .map_err(|e| format!("cannot start {nt} threads: {e}"))?;
-    // `collect` keeps speed order whatever thread ran which speed.
-    Ok(pool.install(|| speeds_mps.par_iter().map(|&v| one(v)).collect()))
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_route(&vehicle.model, &setup.route, schedule, v, &opts)
+    }))
+    .map_err(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        format!("the run panicked: {what}")
+    })
+    .and_then(|r| r.map_err(|e| e.to_string()))
+    .map_err(|e| format!("{} at {:.1} km/h: {e}", setup.route.name, v * 3.6))
 }
 
 /// What a route kind reports, for text headers.
@@ -936,33 +1036,71 @@ mod tests {
     /// passed with the rider on the path (issue 15). Until session 9 the
     /// research trike failed the ISO 3888-2 evasion at 50 km/h: its shock
     /// shortened as the body leaned (docs/vehicles.md).
+    ///
+    /// The 40 runs go through [`drive_groups`] on two threads, longest
+    /// first; two of its groups are run again one at a time on one thread
+    /// ([`drive_with`]) and must give the same runs to the bit.
     #[test]
     #[ignore = "release: 40 route runs"]
     fn both_trikes_drive_every_route_at_every_default_speed() {
-        for f in TRIKES {
-            let v = vehicle(f);
-            for r in [
-                "steady_circle",
-                "slalom",
-                "lane_change",
-                "obstacle_avoidance",
-            ] {
-                let st = shipped(r, &v);
-                for run in drive(&v, &st, &st.speeds_mps).unwrap() {
-                    let run = run.unwrap();
-                    let rep = report(&v.name, &run);
-                    eprintln!(
-                        "{} {r} {:.0} km/h: {} rms {:.2} mm, route torque {:.3} N·m, peak {:.3} N·m",
-                        v.name,
-                        rep.speed_kmh,
-                        if rep.passed { "pass" } else { "FAIL" },
-                        rep.rms_lateral_error_m * 1e3,
-                        rep.route_torque_nm,
-                        rep.peak_torque_nm
-                    );
-                    assert!(rep.passed, "{} {r}: {}", v.name, rep.outcome);
-                }
+        let routes = [
+            "steady_circle",
+            "slalom",
+            "lane_change",
+            "obstacle_avoidance",
+        ];
+        let vehicles: Vec<RouteVehicle> = TRIKES.iter().map(|f| vehicle(f)).collect();
+        let setups: Vec<Vec<RouteSetup>> = vehicles
+            .iter()
+            .map(|v| routes.iter().map(|r| shipped(r, v)).collect())
+            .collect();
+        let groups: Vec<DriveGroup> = vehicles
+            .iter()
+            .zip(&setups)
+            .flat_map(|(v, sts)| {
+                sts.iter().map(move |st| DriveGroup {
+                    vehicle: v,
+                    setup: st,
+                    speeds_mps: &st.speeds_mps,
+                })
+            })
+            .collect();
+        let all = drive_groups(&groups, 2);
+        assert_eq!(all.len(), 8);
+        for (g, runs) in groups.iter().zip(&all) {
+            let runs = runs.as_ref().unwrap();
+            assert_eq!(runs.len(), g.speeds_mps.len());
+            for run in runs {
+                let run = run.as_ref().unwrap();
+                let rep = report(&g.vehicle.name, run);
+                eprintln!(
+                    "{} {} {:.0} km/h: {} rms {:.2} mm, route torque {:.3} N·m, peak {:.3} N·m",
+                    g.vehicle.name,
+                    rep.route,
+                    rep.speed_kmh,
+                    if rep.passed { "pass" } else { "FAIL" },
+                    rep.rms_lateral_error_m * 1e3,
+                    rep.route_torque_nm,
+                    rep.peak_torque_nm
+                );
+                assert!(
+                    rep.passed,
+                    "{} {}: {}",
+                    g.vehicle.name, rep.route, rep.outcome
+                );
             }
+        }
+        // Research slalom and reference lane change, alone and serially.
+        for gi in [1, 6] {
+            let g = &groups[gi];
+            let alone = drive_with(g.vehicle, g.setup, g.speeds_mps, 1).unwrap();
+            // Compared as text: a NaN index (one a route does not define)
+            // is never equal to itself.
+            let text = |r: &[Result<RouteRun, String>]| format!("{r:?}");
+            assert!(
+                text(&alone) == text(all[gi].as_ref().unwrap()),
+                "group {gi} differs"
+            );
         }
     }
 }
