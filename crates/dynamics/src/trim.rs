@@ -217,10 +217,14 @@ pub enum TurnLimit {
     /// The linkage does not assemble a little further.
     NotAssembling(String),
     /// Newton finds no steady state a little further and no reason above
-    /// was found (largest generalised force left, N or N·m).
+    /// was found (largest generalised force left, N or N·m); the internal
+    /// joint angles furthest from design, for where the linkage was.
     NewtonStall {
         /// Largest generalised force left.
         residual: f64,
+        /// The internal joint angles (rad) furthest from design, largest
+        /// first (at most three).
+        joints: Vec<(String, f64)>,
     },
     /// The next step failed otherwise.
     NextStep(String),
@@ -289,22 +293,33 @@ impl std::fmt::Display for TurnLimit {
                     per(*point_mass_gain)
                 )?;
                 if !joints.is_empty() {
-                    let list: Vec<String> = joints
-                        .iter()
-                        .map(|(j, a)| format!("`{j}` {:+.1}°", a.to_degrees()))
-                        .collect();
-                    write!(f, " (turned furthest from design: {})", list.join(", "))?;
+                    write!(f, " (turned furthest from design: {})", joint_list(joints))?;
                 }
                 Ok(())
             }
             TurnLimit::NotAssembling(s) => write!(f, "the linkage does not assemble beyond ({s})"),
-            TurnLimit::NewtonStall { residual } => write!(
-                f,
-                "Newton finds no steady state a little further (generalised force {residual:.3e} left)"
-            ),
+            TurnLimit::NewtonStall { residual, joints } => {
+                write!(
+                    f,
+                    "Newton finds no steady state a little further (generalised force {residual:.3e} left"
+                )?;
+                if !joints.is_empty() {
+                    write!(f, "; turned furthest from design: {}", joint_list(joints))?;
+                }
+                f.write_str(")")
+            }
             TurnLimit::NextStep(s) => write!(f, "the next step fails: {s}"),
         }
     }
+}
+
+/// `` `joint` ±a.b°`` for each joint angle, joined by `, `.
+fn joint_list(joints: &[(String, f64)]) -> String {
+    let list: Vec<String> = joints
+        .iter()
+        .map(|(j, a)| format!("`{j}` {:+.1}°", a.to_degrees()))
+        .collect();
+    list.join(", ")
 }
 
 /// The reasons of a [`DynamicsError::NoSteadyTurn`], joined by `; `.
@@ -378,6 +393,19 @@ fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError
             });
         }
     }
+    // The internal joint angles furthest from design, largest first.
+    let furthest = || {
+        let mut joints: Vec<(String, f64)> = (0..model.n_internal())
+            .filter_map(|k| {
+                let (j, slide) = model.internal_joint(k)?;
+                let x = *t.q.get(first_internal + k)?;
+                (!slide).then(|| (j.to_string(), x))
+            })
+            .collect();
+        joints.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
+        joints.truncate(3);
+        joints
+    };
     if let Some(b) = seen.before {
         let da = t.lateral_accel_mps2.abs() - b.lateral_accel_mps2.abs();
         if da > 0.0 {
@@ -386,19 +414,10 @@ fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError
             let gain = (t.roll_rad.abs() - b.roll_rad.abs()) / da;
             let point_mass = g / (g * g + a * a);
             if gain < LEAN_GAIN_FRACTION * point_mass {
-                let mut joints: Vec<(String, f64)> = (0..model.n_internal())
-                    .filter_map(|k| {
-                        let (j, slide) = model.internal_joint(k)?;
-                        let x = *t.q.get(first_internal + k)?;
-                        (!slide).then(|| (j.to_string(), x))
-                    })
-                    .collect();
-                joints.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
-                joints.truncate(3);
                 why.push(TurnLimit::LeanLimit {
                     roll_gain: gain,
                     point_mass_gain: point_mass,
-                    joints,
+                    joints: furthest(),
                 });
             }
         }
@@ -408,6 +427,7 @@ fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError
         DynamicsError::NoSteadyState { residual, .. } if why.is_empty() => {
             why.push(TurnLimit::NewtonStall {
                 residual: *residual,
+                joints: furthest(),
             })
         }
         DynamicsError::NoSteadyState { .. } => {}

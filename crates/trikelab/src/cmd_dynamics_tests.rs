@@ -536,6 +536,28 @@ mod trim_research_tests {
         assert!(r.failed.as_deref().unwrap().contains("`colink_pivot`"));
         let json = crate::render::dynamics::trim_json(&r).unwrap();
         assert!(json.contains("\"kind\": \"joint_stop\""), "{json}");
+        // The reference trike's curve ends where Newton stalls; the reason
+        // still says where the linkage was: both upper arms turned further
+        // than the body leans.
+        let f = f.with_file_name("reference_2f1r.toml");
+        let r = crate::Vehicle::load(&f)
+            .unwrap()
+            .trim(&TrimOptions {
+                speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
+                radius_m: 20.0,
+                drive_wheel: None,
+                modes: false,
+            })
+            .unwrap();
+        let l = r.limit.as_ref().unwrap();
+        assert_eq!(l.speed_kmh, 40.0, "{l:?}");
+        let Some(TurnLimitReason::NewtonStall { joints, .. }) = l.reasons.last() else {
+            panic!("{l:?}")
+        };
+        for arm in ["uarm_pivot_l", "uarm_pivot_r"] {
+            let a = joints.iter().find(|j| j.joint == arm).unwrap();
+            assert!(a.angle_deg.abs() > l.reached_roll_deg.abs(), "{l:?}");
+        }
     }
 
     /// Issue 15's lean limit of a front end whose arms are short for its

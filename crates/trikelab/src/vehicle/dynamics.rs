@@ -340,6 +340,8 @@ pub enum TurnLimitReason {
     NewtonStall {
         /// Largest generalised force left, N or N·m.
         residual: f64,
+        /// The internal joints turned furthest from design, deg.
+        joints: Vec<JointAngle>,
     },
     /// The next step failed otherwise.
     NextStep {
@@ -355,6 +357,17 @@ pub struct JointAngle {
     pub joint: String,
     /// Its angle from design, deg.
     pub angle_deg: f64,
+}
+
+/// Joint angles (rad) in the report's form (deg).
+fn joint_angles(joints: &[(String, f64)]) -> Vec<JointAngle> {
+    joints
+        .iter()
+        .map(|(j, a)| JointAngle {
+            joint: j.clone(),
+            angle_deg: a.to_degrees(),
+        })
+        .collect()
 }
 
 impl TurnLimitReason {
@@ -411,17 +424,12 @@ impl TurnLimitReason {
             } => TurnLimitReason::LeanLimit {
                 roll_gain_deg_per_mps2: roll_gain.to_degrees(),
                 point_mass_gain_deg_per_mps2: point_mass_gain.to_degrees(),
-                joints: joints
-                    .iter()
-                    .map(|(j, a)| JointAngle {
-                        joint: j.clone(),
-                        angle_deg: a.to_degrees(),
-                    })
-                    .collect(),
+                joints: joint_angles(joints),
             },
             L::NotAssembling(m) => TurnLimitReason::NotAssembling { message: m.clone() },
-            L::NewtonStall { residual } => TurnLimitReason::NewtonStall {
+            L::NewtonStall { residual, joints } => TurnLimitReason::NewtonStall {
                 residual: *residual,
+                joints: joint_angles(joints),
             },
             L::NextStep(m) => TurnLimitReason::NextStep { message: m.clone() },
         }
