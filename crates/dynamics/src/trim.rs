@@ -685,3 +685,68 @@ fn newton_turn(
         residual: f.amax(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every reason reads in the units of docs/conventions.md (degrees for
+    /// angles, millimetres for lengths and slides) and names what it is
+    /// about; the list joins them with `; `.
+    #[test]
+    fn turn_limits_read_in_degrees_and_millimetres() {
+        let d = |x: f64| x.to_radians();
+        let why = [
+            TurnLimit::JointStop {
+                joint: "colink_pivot".into(),
+                value: d(-5.26),
+                limit: d(-5.0),
+                slide: false,
+            },
+            TurnLimit::JointStop {
+                joint: "shock_slide".into(),
+                value: -0.0312,
+                limit: -0.03,
+                slide: true,
+            },
+            TurnLimit::SpringStop {
+                element: "front_spring".into(),
+                length_m: 0.1439,
+                stop_m: 0.145,
+                bump: true,
+            },
+            TurnLimit::TireSaturated {
+                wheel: "front_l".into(),
+                slip_rad: d(-13.5),
+            },
+            TurnLimit::WheelLift {
+                wheel: "front_r".into(),
+                load_n: 40.0,
+                straight_load_n: 520.0,
+            },
+            TurnLimit::LeanLimit {
+                roll_gain: d(0.5),
+                point_mass_gain: d(4.4),
+                joints: vec![("uarm_pivot_l".into(), d(-64.5))],
+            },
+            TurnLimit::NewtonStall {
+                residual: 0.7,
+                joints: vec![],
+            },
+        ];
+        let text = describe_limits(&why);
+        for part in [
+            "joint `colink_pivot` is on its motion limit (-5.3°, limit -5.0°)",
+            "joint `shock_slide` is on its motion limit (-31.2 mm, limit -30.0 mm)",
+            "spring `front_spring` is on its bump stop (143.9 mm, stop at 145.0 mm)",
+            "tire of `front_l` is saturated (side slip -13.5°",
+            "wheel `front_r` is lifting (load 40 N, 520 N in straight running)",
+            "roll +0.50°/(m/s²) over the last step, against 4.40°/(m/s²) for a point mass",
+            "(turned furthest from design: `uarm_pivot_l` -64.5°)",
+            "Newton finds no steady state a little further (generalised force 7.000e-1 left)",
+        ] {
+            assert!(text.contains(part), "{part:?} not in {text:?}");
+        }
+        assert_eq!(text.matches("; ").count(), why.len() - 1, "{text}");
+    }
+}
