@@ -447,6 +447,17 @@ mod trim_tests {
 mod trim_research_tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+    /// A steady turn at `kmh` on radius `r` (m), steered at `steer_pivot`,
+    /// driven at the rear.
+    fn turn(kmh: f64, r: f64) -> trike_dynamics::trim::TurnSpec {
+        trike_dynamics::trim::TurnSpec {
+            speed_mps: kmh / 3.6,
+            radius_m: r,
+            steer_joint: "steer_pivot".into(),
+            drive_wheel: "rear".into(),
+        }
+    }
+
     /// A turn beyond the vehicle's limit is a typed error that says where
     /// the steady turns end and why (the research co-link on its stop),
     /// the same for a left and a right turn. The continuation subdivides
@@ -459,15 +470,8 @@ mod trim_research_tests {
             let v = crate::spec::load(&dir.join(f)).unwrap();
             crate::dynamics::model_with_elements(&v).unwrap().0
         };
-        let spec = |kmh: f64, r: f64, steer: &str| trike_dynamics::trim::TurnSpec {
-            speed_mps: kmh / 3.6,
-            radius_m: r,
-            steer_joint: steer.into(),
-            drive_wheel: "rear".into(),
-        };
         let m = model("research_2f1r.toml");
-        let e = trike_dynamics::trim::steady_turn(&m, &spec(30.0, 20.0, "steer_pivot"), None)
-            .unwrap_err();
+        let e = trike_dynamics::trim::steady_turn(&m, &turn(30.0, 20.0), None).unwrap_err();
         let trike_dynamics::DynamicsError::NoSteadyTurn {
             reached_lateral_accel_mps2: a,
             ref why,
@@ -489,8 +493,7 @@ mod trim_research_tests {
             "{e}"
         );
         // The same turn to the right: the same limit, mirrored.
-        let e2 = trike_dynamics::trim::steady_turn(&m, &spec(30.0, -20.0, "steer_pivot"), None)
-            .unwrap_err();
+        let e2 = trike_dynamics::trim::steady_turn(&m, &turn(30.0, -20.0), None).unwrap_err();
         let trike_dynamics::DynamicsError::NoSteadyTurn {
             reached_lateral_accel_mps2: a2,
             ..
@@ -510,17 +513,20 @@ mod trim_research_tests {
     #[ignore = "Newton on a trike: run in release"]
     fn the_trim_report_gives_the_limit_as_data() {
         use crate::vehicle::dynamics::{TrimOptions, TurnLimitReason};
-        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("configs/vehicles/research_2f1r.toml");
-        let v = crate::Vehicle::load(&f).unwrap();
-        let r = v
-            .trim(&TrimOptions {
-                speeds_kmh: vec![10.0, 20.0, 30.0, 40.0],
-                radius_m: 20.0,
-                drive_wheel: None,
-                modes: false,
-            })
-            .unwrap();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles");
+        // The steady-circle curve of a shipped trike on 20 m.
+        let curve = |file: &str, speeds_kmh: Vec<f64>| {
+            crate::Vehicle::load(&dir.join(file))
+                .unwrap()
+                .trim(&TrimOptions {
+                    speeds_kmh,
+                    radius_m: 20.0,
+                    drive_wheel: None,
+                    modes: false,
+                })
+                .unwrap()
+        };
+        let r = curve("research_2f1r.toml", vec![10.0, 20.0, 30.0, 40.0]);
         assert_eq!(r.trims.len(), 2);
         let l = r.limit.as_ref().unwrap();
         assert_eq!(l.speed_kmh, 30.0);
@@ -539,16 +545,7 @@ mod trim_research_tests {
         // The reference trike's curve ends where Newton stalls; the reason
         // still says where the linkage was: both upper arms turned further
         // than the body leans.
-        let f = f.with_file_name("reference_2f1r.toml");
-        let r = crate::Vehicle::load(&f)
-            .unwrap()
-            .trim(&TrimOptions {
-                speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
-                radius_m: 20.0,
-                drive_wheel: None,
-                modes: false,
-            })
-            .unwrap();
+        let r = curve("reference_2f1r.toml", vec![10.0, 20.0, 30.0, 40.0, 50.0]);
         let l = r.limit.as_ref().unwrap();
         assert_eq!(l.speed_kmh, 40.0, "{l:?}");
         let Some(TurnLimitReason::NewtonStall { joints, .. }) = l.reasons.last() else {
@@ -592,13 +589,7 @@ mod trim_research_tests {
         }
         let v = crate::spec::parse_str(&text, &f).unwrap();
         let m = crate::dynamics::model_with_elements(&v).unwrap().0;
-        let spec = trike_dynamics::trim::TurnSpec {
-            speed_mps: 40.0 / 3.6,
-            radius_m: 16.0,
-            steer_joint: "steer_pivot".into(),
-            drive_wheel: "rear".into(),
-        };
-        let e = trike_dynamics::trim::steady_turn(&m, &spec, None).unwrap_err();
+        let e = trike_dynamics::trim::steady_turn(&m, &turn(40.0, 16.0), None).unwrap_err();
         let trike_dynamics::DynamicsError::NoSteadyTurn {
             reached_lateral_accel_mps2: a,
             reached_roll_rad: roll,

@@ -106,19 +106,21 @@ fn read_routes(files: &[PathBuf]) -> Result<Vec<(PathBuf, RouteFile)>, String> {
 }
 
 /// A vehicle file loaded for the routes, with the route setups sized for
-/// it. `Err` is a file that cannot be loaded or a route that cannot be
-/// lowered for it (the command stops).
-fn load_vehicle(
-    vf: &Path,
-    routes: &[(PathBuf, RouteFile)],
-) -> Result<
-    (
-        String,
-        std::sync::Arc<crate::routes::RouteVehicle>,
-        Vec<RouteSetup>,
-    ),
-    String,
-> {
+/// it.
+struct Loaded {
+    /// The file, for messages.
+    file: PathBuf,
+    /// The vehicle's name.
+    name: String,
+    /// The vehicle lowered for the routes.
+    vehicle: std::sync::Arc<crate::routes::RouteVehicle>,
+    /// One setup per route, in route order.
+    setups: Vec<RouteSetup>,
+}
+
+/// Loads `vf` for `routes`. `Err` is a file that cannot be loaded or a
+/// route that cannot be lowered for it (the command stops).
+fn load_vehicle(vf: &Path, routes: &[(PathBuf, RouteFile)]) -> Result<Loaded, String> {
     let lowering = |e: crate::ApiError| match e {
         crate::ApiError::Lowering { file, message, .. } => {
             format!("{}: error: {message}", file.display())
@@ -132,7 +134,12 @@ fn load_vehicle(
         .iter()
         .map(|(f, rf)| setup(f, rf, width))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((v.name().to_string(), rv, setups))
+    Ok(Loaded {
+        file: vf.to_path_buf(),
+        name: v.name().to_string(),
+        vehicle: rv,
+        setups,
+    })
 }
 
 /// Every vehicle on every route, all runs on one pool
@@ -140,29 +147,24 @@ fn load_vehicle(
 /// order, and whether every run passed. A rider that cannot be designed
 /// for a route is reported and the other routes go on.
 fn drive_all(
-    vehicles: &[(
-        PathBuf,
-        String,
-        std::sync::Arc<crate::routes::RouteVehicle>,
-        Vec<RouteSetup>,
-    )],
+    vehicles: &[Loaded],
     speeds: Option<&[f64]>,
     err: &mut dyn Write,
 ) -> (Vec<Block>, bool) {
     let speed_lists: Vec<Vec<Vec<f64>>> = vehicles
         .iter()
-        .map(|(_, _, _, setups)| {
-            setups
+        .map(|l| {
+            l.setups
                 .iter()
                 .map(|st| speeds.map_or_else(|| st.speeds_mps.clone(), <[f64]>::to_vec))
                 .collect()
         })
         .collect();
     let mut groups = Vec::new();
-    for ((_, _, rv, setups), lists) in vehicles.iter().zip(&speed_lists) {
-        for (st, sp) in setups.iter().zip(lists) {
+    for (l, lists) in vehicles.iter().zip(&speed_lists) {
+        for (st, sp) in l.setups.iter().zip(lists) {
             groups.push(crate::routes::DriveGroup {
-                vehicle: rv,
+                vehicle: &l.vehicle,
                 setup: st,
                 speeds_mps: sp,
             });
@@ -171,19 +173,19 @@ fn drive_all(
     let mut results = crate::routes::drive_groups(&groups, crate::routes::threads()).into_iter();
     let mut blocks = Vec::new();
     let mut ok = true;
-    for (vf, name, _, setups) in vehicles {
-        for st in setups {
+    for l in vehicles {
+        for st in &l.setups {
             match results.next() {
                 Some(Ok(runs)) => {
                     ok &= runs.iter().all(|r| r.as_ref().is_ok_and(|r| r.passed));
                     blocks.push(Block {
-                        vehicle: name.clone(),
+                        vehicle: l.name.clone(),
                         setup: st.clone(),
                         runs,
                     });
                 }
                 Some(Err(m)) => {
-                    let _ = writeln!(err, "{}: {m}", vf.display());
+                    let _ = writeln!(err, "{}: {m}", l.file.display());
                     ok = false;
                 }
                 None => ok = false,
@@ -220,7 +222,7 @@ pub fn run(a: &RouteArgs, all: bool, out: &mut dyn Write, err: &mut dyn Write) -
     let mut vehicles = Vec::new();
     for vf in &a.files {
         match load_vehicle(vf, &routes) {
-            Ok((name, rv, setups)) => vehicles.push((vf.clone(), name, rv, setups)),
+            Ok(l) => vehicles.push(l),
             Err(e) => {
                 let _ = writeln!(err, "{e}");
                 return crate::cli::EXIT_INVALID;
