@@ -210,7 +210,8 @@ pub enum DynamicsError {
         /// Why the continuation stopped there, every reason found at the
         /// last steady turn ([`trim::TurnLimit`]): a joint or spring on its
         /// stop, a saturated tire, a lifting wheel, a lean that no longer
-        /// grows, the linkage not assembling, or Newton stalling.
+        /// grows, a fold of the branch of steady turns, the linkage not
+        /// assembling, or Newton stalling.
         why: Vec<trim::TurnLimit>,
     },
     /// An option of a computation is out of range.

@@ -909,6 +909,26 @@ impl Model {
             .collect()
     }
 
+    /// The joint stops (not bushings) reached at `q`: engaged, or within
+    /// `tol` (rad or m) of their limit; joint name, coordinate, and the
+    /// limit (rad or m).
+    pub fn stops_reached(&self, q: &DVector<f64>, tol: f64) -> Vec<(String, f64, f64)> {
+        self.stops
+            .iter()
+            .filter(|(st, _)| st.min < st.max)
+            .filter_map(|(st, c)| {
+                let x = *q.get(*c)?;
+                if x > st.max - tol {
+                    Some((st.joint.clone(), x, st.max))
+                } else if x < st.min + tol {
+                    Some((st.joint.clone(), x, st.min))
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+
     /// The joint of internal coordinate `k` and whether the coordinate is
     /// its slide (m) rather than its angle (rad); `None` out of range.
     pub fn internal_joint(&self, k: usize) -> Option<(&str, bool)> {

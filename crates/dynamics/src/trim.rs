@@ -13,6 +13,15 @@
 //! difference Jacobian, refreshed only when Broyden's rank-one updates
 //! stop making progress (a step that fails, or one that does not halve
 //! the residual).
+//!
+//! A turn is reached by continuation in curvature from straight running;
+//! where that stalls, the branch of steady turns is followed by local
+//! parametrisation (fixing whichever unknown changes most along the
+//! secant, the curvature then free), so that a branch that only steepens
+//! is followed to the turn asked for and one that folds back is reported
+//! as a fold ([`TurnLimit::Fold`]). Invariant: a limit reported is a fold,
+//! a motion limit, a tire or wheel limit, the linkage not assembling, or —
+//! only when none of these is found — a Newton stall.
 
 use crate::DynamicsError;
 use crate::model::{Coord, Load, Model, WheelState};
@@ -83,13 +92,16 @@ const CONTINUATION_STEP_MPS2: f64 = 1.0;
 /// curvature from straight running at the same speed (the static
 /// equilibrium), in steps of at most 1 m/s² of lateral acceleration,
 /// each trim starting from the previous one; a step that fails is halved
-/// down to 1/64 of that. When even the smallest step fails, the turn
-/// asked for lies beyond the vehicle's limit:
+/// down to 1/64 of that. When even the smallest step fails, the branch
+/// of steady turns is followed on by arclength (`follow_branch`); where
+/// that too ends short of the turn, the turn asked for lies beyond the
+/// vehicle's limit:
 /// [`DynamicsError::NoSteadyTurn`] gives the lateral acceleration and
 /// roll of the last steady turn found and every reason read off it
 /// ([`TurnLimit`]): a joint or a spring on its stop, a saturated tire, a
 /// lifting wheel, a lean that stopped growing, the linkage not
-/// assembling, or — none of these — Newton stalling.
+/// assembling, a fold of the branch ([`TurnLimit::Fold`]), or — none of
+/// these — Newton stalling.
 pub fn steady_turn(
     model: &Model,
     spec: &TurnSpec,
@@ -112,11 +124,14 @@ pub fn steady_turn(
     };
     let mut t = newton_turn(model, &straight, None)?;
     let straight_trim = t.clone();
-    let mut before: Option<Trim> = None;
+    let mut before: Option<(Trim, f64)> = None;
     let mut iterations = t.iterations;
     // Continuation in curvature, κ = λ/R with λ from 0 to 1: a step that
     // fails is halved (down to 1/64 of the first), one that succeeds lets
-    // the next grow back; the last steady turn found is the limit.
+    // the next grow back. When even the smallest step fails, the branch of
+    // steady turns is followed by arclength instead (it may bend past a
+    // fold of λ, or only steepen); the last steady turn found is the
+    // limit.
     let first = 1.0 / steps as f64;
     let (mut lam, mut dlam) = (0.0_f64, first);
     while lam < 1.0 {
@@ -128,23 +143,285 @@ pub fn steady_turn(
         match newton_turn(model, &step, Some(&t)) {
             Ok(tn) => {
                 iterations += tn.iterations;
-                before = Some(std::mem::replace(&mut t, tn));
+                before = Some((std::mem::replace(&mut t, tn), lam));
                 lam = next;
                 dlam = (2.0 * dlam).min(first);
             }
             Err(_) if dlam > first / 64.0 => dlam *= 0.5,
             Err(e) => {
+                let mut error = e;
+                let mut ending = Ending::Failed;
+                // The lean's gain is read over the last step of the
+                // continuation in curvature, not over the (short) arclength
+                // steps.
+                let gain = before.as_ref().map(|b| (b.0.clone(), t.clone()));
+                if let Some((b, lam_b)) = before.take() {
+                    let branch = follow_branch(model, spec, (b, lam_b), (t.clone(), lam));
+                    iterations += branch.iterations;
+                    match branch.end {
+                        BranchEnd::Reached(mut tn) => {
+                            tn.iterations = iterations;
+                            return Ok(tn);
+                        }
+                        BranchEnd::Folded => ending = Ending::Folded,
+                        BranchEnd::Stalled(e) => error = e,
+                        BranchEnd::OutOfSteps => ending = Ending::OutOfSteps,
+                    }
+                    t = branch.last;
+                }
                 let seen = Seen {
                     straight: &straight_trim,
-                    before: before.as_ref(),
+                    gain: gain.as_ref().map(|(b, l)| (b, l)),
                     last: &t,
                 };
-                return Err(turn_limit(model, spec, &seen, &e));
+                return Err(turn_limit(model, spec, &seen, &error, ending));
             }
         }
     }
     t.iterations = iterations;
     Ok(t)
+}
+
+/// A residual `F(x)` of a system of equations.
+type Residual<'a> = dyn Fn(&DVector<f64>) -> Result<DVector<f64>, DynamicsError> + 'a;
+/// A residual `F(x, λ)` of a family of systems of equations in `λ`.
+type BranchResidual<'a> = dyn Fn(&DVector<f64>, f64) -> Result<DVector<f64>, DynamicsError> + 'a;
+
+/// How following the branch of steady turns ended.
+enum BranchEnd {
+    /// It reached the turn asked for (λ = 1).
+    Reached(Trim),
+    /// It turned back: λ fell below the largest reached.
+    Folded,
+    /// A step failed even at the smallest length.
+    Stalled(DynamicsError),
+    /// [`BRANCH_STEPS`] steps did not reach λ = 1.
+    OutOfSteps,
+}
+
+/// How the continuation ended, for [`turn_limit`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ending {
+    /// A step failed (the error says how).
+    Failed,
+    /// The branch of steady turns folded back.
+    Folded,
+    /// The branch was followed for [`BRANCH_STEPS`] steps.
+    OutOfSteps,
+}
+
+/// What [`follow_branch`] found: how it ended, the trim of the largest λ
+/// reached, and the Newton iterations spent.
+struct Branch {
+    end: BranchEnd,
+    last: Trim,
+    iterations: usize,
+}
+
+/// How close to its limit a joint stop counts as reached in
+/// [`turn_limit`], rad or m.
+const STOP_REACHED_TOL: f64 = 1e-4;
+
+/// Most arclength steps when following a branch.
+const BRANCH_STEPS: usize = 200;
+/// Largest arclength step: 0.05 in λ or in one of the parametrising
+/// unknowns (an angle in rad or a position in m for a trim).
+const BRANCH_STEP_MAX: f64 = 0.05;
+
+/// How [`walk_branch`] ended.
+#[derive(Debug)]
+enum Walk {
+    /// λ reached 1: the first point found past it.
+    Reached(DVector<f64>),
+    /// λ fell below the largest reached: a fold.
+    Folded,
+    /// A step failed at 1/64 of the first step's length.
+    Stalled(DynamicsError),
+    /// [`BRANCH_STEPS`] steps without reaching λ = 1.
+    OutOfSteps,
+}
+
+/// What [`walk_branch`] found: how it ended, the point of the largest λ
+/// reached with its residual, and the Newton iterations spent.
+#[derive(Debug)]
+struct WalkResult {
+    end: Walk,
+    last: DVector<f64>,
+    last_residual: f64,
+    iterations: usize,
+}
+
+/// Follows the solution branch of `residual(x, λ) = 0` through the two
+/// points `za`, `zb` (each `[x; λ]`, λ last) towards λ = 1 by local
+/// parametrisation (Rheinboldt 1986, *Numerical analysis of parametrized
+/// nonlinear equations*): each step extrapolates the secant, fixes the
+/// component among `candidates` that changes most along it (λ itself, or
+/// an unknown where the branch turns), and solves [`damped_newton`] for
+/// the rest, λ free. The first `capped` unknowns are angles or
+/// positions. It ends when λ reaches 1, when λ falls back below the
+/// largest reached (a fold: past it no solution lies next to the branch at
+/// larger λ), when a step fails at 1/64 of the first step's length (the
+/// failure is kept), or after [`BRANCH_STEPS`] steps. Step lengths grow by
+/// 1.5 after a success up to [`BRANCH_STEP_MAX`] and halve after a
+/// failure.
+fn walk_branch(
+    residual: &BranchResidual<'_>,
+    za: DVector<f64>,
+    zb: DVector<f64>,
+    candidates: &[usize],
+    capped: usize,
+    scale: f64,
+) -> WalkResult {
+    let nx = zb.len() - 1;
+    let chord = |za: &DVector<f64>, zb: &DVector<f64>| {
+        candidates
+            .iter()
+            .map(|&j| (zb[j] - za[j]).abs())
+            .fold(0.0, f64::max)
+    };
+    let mut out = WalkResult {
+        end: Walk::OutOfSteps,
+        last: zb.clone(),
+        last_residual: f64::NAN,
+        iterations: 0,
+    };
+    let (mut za, mut zb) = (za, zb);
+    let first = chord(&za, &zb).min(BRANCH_STEP_MAX);
+    if first.is_nan() || first <= 0.0 {
+        out.end = Walk::Stalled(DynamicsError::Singular(
+            "two equal points of the branch: no direction to follow".into(),
+        ));
+        return out;
+    }
+    let mut length = first;
+    let mut lam_max = zb[nx];
+    for _ in 0..BRANCH_STEPS {
+        if length < first / 64.0 {
+            return out;
+        }
+        let d = &zb - &za;
+        let norm = chord(&za, &zb);
+        let zp = &zb + &d * (length / norm);
+        let k = candidates
+            .iter()
+            .copied()
+            .max_by(|&i, &j| d[i].abs().total_cmp(&d[j].abs()))
+            .unwrap_or(nx);
+        let full = |y: &DVector<f64>| {
+            DVector::from_iterator(
+                nx + 1,
+                (0..=nx).map(|j| match j.cmp(&k) {
+                    std::cmp::Ordering::Less => y[j],
+                    std::cmp::Ordering::Equal => zp[k],
+                    std::cmp::Ordering::Greater => y[j - 1],
+                }),
+            )
+        };
+        let y0 = DVector::from_iterator(nx, (0..=nx).filter(|&j| j != k).map(|j| zp[j]));
+        let f = |y: &DVector<f64>| {
+            let z = full(y);
+            residual(&z.rows(0, nx).into_owned(), z[nx])
+        };
+        let capped_here = if k < capped { capped - 1 } else { capped };
+        match damped_newton(&f, y0, capped_here, scale) {
+            Ok((y, fy, it)) => {
+                out.iterations += it;
+                let z = full(&y);
+                let lam = z[nx];
+                if lam >= 1.0 {
+                    out.end = Walk::Reached(z);
+                    return out;
+                }
+                if lam < lam_max {
+                    out.end = Walk::Folded;
+                    return out;
+                }
+                lam_max = lam;
+                out.end = Walk::OutOfSteps;
+                out.last = z.clone();
+                out.last_residual = fy.amax();
+                za = std::mem::replace(&mut zb, z);
+                length = (1.5 * length).min(BRANCH_STEP_MAX);
+            }
+            Err(e) => {
+                out.end = Walk::Stalled(e);
+                length *= 0.5;
+            }
+        }
+    }
+    out
+}
+
+/// Follows the branch of steady turns of `spec`'s speed through the two
+/// trims `a` and `b` (with their fractions λ of `spec`'s curvature) with
+/// [`walk_branch`], parametrised by λ or by a coordinate; where it
+/// reaches λ = 1, the trim there is solved by Newton at exactly `spec`
+/// from the nearer point of the branch.
+fn follow_branch(model: &Model, spec: &TurnSpec, a: (Trim, f64), b: (Trim, f64)) -> Branch {
+    let mut out = Branch {
+        end: BranchEnd::OutOfSteps,
+        last: b.0.clone(),
+        iterations: 0,
+    };
+    let sys = match TurnSystem::new(model, spec, Some(&b.0)) {
+        Ok(s) => s,
+        Err(e) => {
+            out.end = BranchEnd::Stalled(e);
+            return out;
+        }
+    };
+    let yaw_per_lam = spec.speed_mps / spec.radius_m;
+    let nc = sys.coords.len();
+    let nx = sys.nx;
+    let z_of = |t: &Trim, lam: f64| {
+        let mut z = DVector::zeros(nx + 1);
+        z.rows_mut(0, nx).copy_from(&sys.pack(t));
+        z[nx] = lam;
+        z
+    };
+    let trim_of = |z: &DVector<f64>, residual: f64| {
+        sys.trim(
+            &z.rows(0, nx).into_owned(),
+            yaw_per_lam * z[nx],
+            0,
+            residual,
+        )
+    };
+    // The branch may be parametrised by λ or by a coordinate.
+    let candidates: Vec<usize> = (0..nc).chain(std::iter::once(nx)).collect();
+    let walk = walk_branch(
+        &|x: &DVector<f64>, lam: f64| sys.residual(x, yaw_per_lam * lam),
+        z_of(&a.0, a.1),
+        z_of(&b.0, b.1),
+        &candidates,
+        nc,
+        sys.scale(),
+    );
+    out.iterations = walk.iterations;
+    if walk.last_residual.is_finite()
+        && let Ok(t) = trim_of(&walk.last, walk.last_residual)
+    {
+        out.last = t;
+    }
+    out.end = match walk.end {
+        Walk::Reached(z) => {
+            let past = trim_of(&z, 0.0);
+            let done = past
+                .and_then(|p| newton_turn(model, spec, Some(&p)))
+                .or_else(|_| newton_turn(model, spec, Some(&out.last)));
+            match done {
+                Ok(t) => {
+                    out.iterations += t.iterations;
+                    BranchEnd::Reached(t)
+                }
+                Err(e) => BranchEnd::Stalled(e),
+            }
+        }
+        Walk::Folded => BranchEnd::Folded,
+        Walk::Stalled(e) => BranchEnd::Stalled(e),
+        Walk::OutOfSteps => BranchEnd::OutOfSteps,
+    };
+    out
 }
 
 /// Side-slip step of the saturation test, rad.
@@ -210,6 +487,15 @@ pub enum TurnLimit {
         roll_gain: f64,
         /// The point mass's `g/(g² + a²)` at the last steady turn.
         point_mass_gain: f64,
+        /// The internal joint angles (rad) furthest from design, largest
+        /// first (at most three).
+        joints: Vec<(String, f64)>,
+    },
+    /// The branch of steady turns folds back: followed by arclength past
+    /// the last steady turn, it returns to smaller curvature, so no steady
+    /// turn at a larger lateral acceleration lies next to it. The internal
+    /// joint angles furthest from design, for where the linkage was.
+    Fold {
         /// The internal joint angles (rad) furthest from design, largest
         /// first (at most three).
         joints: Vec<(String, f64)>,
@@ -297,6 +583,13 @@ impl std::fmt::Display for TurnLimit {
                 }
                 Ok(())
             }
+            TurnLimit::Fold { joints } => {
+                f.write_str("the steady turns fold back: followed further, they return to smaller lateral accelerations")?;
+                if !joints.is_empty() {
+                    write!(f, " (turned furthest from design: {})", joint_list(joints))?;
+                }
+                Ok(())
+            }
             TurnLimit::NotAssembling(s) => write!(f, "the linkage does not assemble beyond ({s})"),
             TurnLimit::NewtonStall { residual, joints } => {
                 write!(
@@ -335,22 +628,31 @@ pub const WHEEL_LIFT_FRACTION: f64 = 0.1;
 /// acceleration falls below this fraction of a point mass's.
 pub const LEAN_GAIN_FRACTION: f64 = 0.25;
 
-/// The trims a failed continuation saw: straight running, the last steady
-/// turn and the one before it.
+/// The trims a failed continuation saw: straight running, the last
+/// steady turn, and the last step of the continuation in curvature (the
+/// trim before it and its end) for the lean's gain.
 struct Seen<'a> {
     straight: &'a Trim,
-    before: Option<&'a Trim>,
+    gain: Option<(&'a Trim, &'a Trim)>,
     last: &'a Trim,
 }
 
 /// The error for a turn beyond the last steady turn found on the way to
 /// `spec`, with every reason read off the trims seen and the failure `e`
 /// of the next step.
-fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError) -> DynamicsError {
+fn turn_limit(
+    model: &Model,
+    spec: &TurnSpec,
+    seen: &Seen<'_>,
+    e: &DynamicsError,
+    ending: Ending,
+) -> DynamicsError {
     let t = seen.last;
     let mut why = Vec::new();
     let first_internal = model.internal(0);
-    for (joint, value, limit) in model.engaged_stops(&t.q) {
+    // A stop counts from 1e-4 rad (0.1 mm) before its limit: a branch
+    // followed by arclength can end right on the limit's kink.
+    for (joint, value, limit) in model.stops_reached(&t.q, STOP_REACHED_TOL) {
         let slide = (0..model.n_internal())
             .filter_map(|k| model.internal_joint(k))
             .find(|(j, _)| *j == joint)
@@ -406,12 +708,12 @@ fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError
         joints.truncate(3);
         joints
     };
-    if let Some(b) = seen.before {
-        let da = t.lateral_accel_mps2.abs() - b.lateral_accel_mps2.abs();
+    if let Some((b, e)) = seen.gain {
+        let da = e.lateral_accel_mps2.abs() - b.lateral_accel_mps2.abs();
         if da > 0.0 {
             let g = model.gravity();
-            let a = t.lateral_accel_mps2.abs();
-            let gain = (t.roll_rad.abs() - b.roll_rad.abs()) / da;
+            let a = e.lateral_accel_mps2.abs();
+            let gain = (e.roll_rad.abs() - b.roll_rad.abs()) / da;
             let point_mass = g / (g * g + a * a);
             if gain < LEAN_GAIN_FRACTION * point_mass {
                 why.push(TurnLimit::LeanLimit {
@@ -421,6 +723,13 @@ fn turn_limit(model: &Model, spec: &TurnSpec, seen: &Seen<'_>, e: &DynamicsError
                 });
             }
         }
+    }
+    match ending {
+        Ending::Failed => {}
+        Ending::Folded => why.insert(0, TurnLimit::Fold { joints: furthest() }),
+        Ending::OutOfSteps => why.push(TurnLimit::NextStep(format!(
+            "the branch of steady turns, followed for {BRANCH_STEPS} steps, has not reached it"
+        ))),
     }
     match e {
         DynamicsError::Solve(s) => why.push(TurnLimit::NotAssembling(s.to_string())),
@@ -487,103 +796,180 @@ fn saturated_tires(model: &Model, t: &Trim) -> Vec<TurnLimit> {
 /// straight running). A Jacobian carried over from a nearby solve was
 /// tried and dropped: on very stiff tires its first step can land where
 /// the damped iteration stalls.
-fn newton_turn(
-    model: &Model,
-    spec: &TurnSpec,
-    guess: Option<&Trim>,
-) -> Result<Trim, DynamicsError> {
-    if !model.has_tires() {
-        return Err(DynamicsError::InvalidOption(
-            "a steady turn needs tires (rolling contact has no slip to balance)".into(),
-        ));
+/// The steady-turn equations at one speed, `F(x, ψ̇) = 0`: the unknowns
+/// `x = [independent coordinates, lateral velocity, wheel spins, steer
+/// torque, drive torque]` for a given yaw rate `ψ̇`.
+struct TurnSystem<'a> {
+    model: &'a Model,
+    spec: &'a TurnSpec,
+    /// The independent coordinates (the first unknowns).
+    coords: Vec<usize>,
+    /// Each wheel's spin coordinate.
+    spins: Vec<usize>,
+    /// Number of speeds (equations).
+    n: usize,
+    /// Number of unknowns (= `n`).
+    nx: usize,
+    /// The coordinates that are not unknowns (yaw, x, y) come from here.
+    base_q: DVector<f64>,
+}
+
+impl<'a> TurnSystem<'a> {
+    fn new(
+        model: &'a Model,
+        spec: &'a TurnSpec,
+        guess: Option<&Trim>,
+    ) -> Result<Self, DynamicsError> {
+        if !model.has_tires() {
+            return Err(DynamicsError::InvalidOption(
+                "a steady turn needs tires (rolling contact has no slip to balance)".into(),
+            ));
+        }
+        let v = spec.speed_mps;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(DynamicsError::InvalidOption(format!(
+                "speed {v} m/s must be positive"
+            )));
+        }
+        let coords = model.independent_coords().to_vec();
+        let n = model.n_speeds();
+        let nw = model.n_wheels();
+        let spins: Vec<usize> = (0..nw).map(|k| model.spin(k)).collect();
+        let nx = coords.len() + 1 + nw + 2;
+        if nx != n {
+            return Err(DynamicsError::InvalidOption(format!(
+                "trim: {nx} unknowns for {n} equations"
+            )));
+        }
+        let base_q = match guess {
+            Some(g) => g.q.clone(),
+            None => model.static_equilibrium(&DVector::zeros(model.n_coords()))?,
+        };
+        Ok(TurnSystem {
+            model,
+            spec,
+            coords,
+            spins,
+            n,
+            nx,
+            base_q,
+        })
     }
-    let v = spec.speed_mps;
-    if !(v.is_finite() && v > 0.0) {
-        return Err(DynamicsError::InvalidOption(format!(
-            "speed {v} m/s must be positive"
-        )));
-    }
-    let r = spec.radius_m;
-    if r.is_nan() || r == 0.0 {
-        return Err(DynamicsError::InvalidOption(format!(
-            "turn radius {r} m must be non-zero"
-        )));
-    }
-    let yaw_rate = if r.is_infinite() { 0.0 } else { v / r };
-    let coords = model.independent_coords().to_vec();
-    let n = model.n_speeds();
-    let nw = model.n_wheels();
-    let spins: Vec<usize> = (0..nw).map(|k| model.spin(k)).collect();
-    // Unknowns: coordinates, lateral velocity, spins, steer and drive
-    // torques.
-    let nx = coords.len() + 1 + nw + 2;
-    if nx != n {
-        return Err(DynamicsError::InvalidOption(format!(
-            "trim: {nx} unknowns for {n} equations"
-        )));
-    }
-    let base_q = match guess {
-        Some(g) => g.q.clone(),
-        None => model.static_equilibrium(&DVector::zeros(model.n_coords()))?,
-    };
-    let unpack = |x: &DVector<f64>| -> (DVector<f64>, DVector<f64>, f64, f64) {
-        let mut q = base_q.clone();
-        for (k, &c) in coords.iter().enumerate() {
+
+    fn unpack(&self, x: &DVector<f64>, yaw_rate: f64) -> (DVector<f64>, DVector<f64>, f64, f64) {
+        let mut q = self.base_q.clone();
+        for (k, &c) in self.coords.iter().enumerate() {
             q[c] = x[k];
         }
-        let mut u = DVector::zeros(n);
-        u[Coord::X as usize] = v;
-        u[Coord::Y as usize] = x[coords.len()];
+        let mut u = DVector::zeros(self.n);
+        u[Coord::X as usize] = self.spec.speed_mps;
+        u[Coord::Y as usize] = x[self.coords.len()];
         u[Coord::Yaw as usize] = yaw_rate;
-        for (k, &s) in spins.iter().enumerate() {
-            u[s] = x[coords.len() + 1 + k];
+        for (k, &s) in self.spins.iter().enumerate() {
+            u[s] = x[self.coords.len() + 1 + k];
         }
-        (q, u, x[nx - 2], x[nx - 1])
-    };
-    let loads = |tau: f64, drive: f64| {
+        (q, u, x[self.nx - 2], x[self.nx - 1])
+    }
+
+    fn loads(&self, tau: f64, drive: f64) -> Vec<Load> {
         vec![
             Load::JointTorque {
-                joint: spec.steer_joint.clone(),
+                joint: self.spec.steer_joint.clone(),
                 torque_nm: tau,
             },
             Load::WheelTorque {
-                wheel: spec.drive_wheel.clone(),
+                wheel: self.spec.drive_wheel.clone(),
                 torque_nm: drive,
             },
         ]
-    };
-    let residual = |x: &DVector<f64>| -> Result<DVector<f64>, DynamicsError> {
-        let (q, u, tau, drive) = unpack(x);
-        let aux = model.steady_slips(&q, &u)?;
-        let ((_, f, _), _) = model.full_kane(&q, &u, &aux, &loads(tau, drive))?;
-        Ok(f)
-    };
-    let mut x = DVector::zeros(nx);
-    match guess {
-        Some(g) => {
-            for (k, &c) in coords.iter().enumerate() {
-                x[k] = g.q[c];
-            }
-            x[coords.len()] = g.u[Coord::Y as usize];
-            for (k, &s) in spins.iter().enumerate() {
-                x[coords.len() + 1 + k] = g.u[s];
-            }
-            x[nx - 2] = g.steer_torque_nm;
-            x[nx - 1] = g.drive_torque_nm;
-        }
-        None => {
-            for (k, &c) in coords.iter().enumerate() {
-                x[k] = base_q[c];
-            }
-            let (q, u, _, _) = unpack(&x);
-            let u = model.rolling_spins(&q, &u)?;
-            for (k, &s) in spins.iter().enumerate() {
-                x[coords.len() + 1 + k] = u[s];
-            }
-        }
     }
-    let scale = model.gravity().max(1.0) * 100.0;
+
+    fn residual(&self, x: &DVector<f64>, yaw_rate: f64) -> Result<DVector<f64>, DynamicsError> {
+        let (q, u, tau, drive) = self.unpack(x, yaw_rate);
+        let aux = self.model.steady_slips(&q, &u)?;
+        let ((_, f, _), _) = self
+            .model
+            .full_kane(&q, &u, &aux, &self.loads(tau, drive))?;
+        Ok(f)
+    }
+
+    /// The unknowns of a trim.
+    fn pack(&self, g: &Trim) -> DVector<f64> {
+        let mut x = DVector::zeros(self.nx);
+        for (k, &c) in self.coords.iter().enumerate() {
+            x[k] = g.q[c];
+        }
+        x[self.coords.len()] = g.u[Coord::Y as usize];
+        for (k, &s) in self.spins.iter().enumerate() {
+            x[self.coords.len() + 1 + k] = g.u[s];
+        }
+        x[self.nx - 2] = g.steer_torque_nm;
+        x[self.nx - 1] = g.drive_torque_nm;
+        x
+    }
+
+    /// The unknowns at the base pose, the wheels rolling.
+    fn start(&self) -> Result<DVector<f64>, DynamicsError> {
+        let mut x = DVector::zeros(self.nx);
+        for (k, &c) in self.coords.iter().enumerate() {
+            x[k] = self.base_q[c];
+        }
+        let (q, u, _, _) = self.unpack(&x, 0.0);
+        let u = self.model.rolling_spins(&q, &u)?;
+        for (k, &s) in self.spins.iter().enumerate() {
+            x[self.coords.len() + 1 + k] = u[s];
+        }
+        Ok(x)
+    }
+
+    /// The trim at a solution `x` of yaw rate `yaw_rate`.
+    fn trim(
+        &self,
+        x: &DVector<f64>,
+        yaw_rate: f64,
+        iterations: usize,
+        residual: f64,
+    ) -> Result<Trim, DynamicsError> {
+        let (q, u, tau, drive) = self.unpack(x, yaw_rate);
+        let aux = self.model.steady_slips(&q, &u)?;
+        let wheels = self.model.wheel_states(&q, &u, &aux)?;
+        Ok(Trim {
+            roll_rad: q[Coord::Roll as usize],
+            q,
+            u,
+            aux,
+            steer_torque_nm: tau,
+            drive_torque_nm: drive,
+            lateral_accel_mps2: self.spec.speed_mps * yaw_rate,
+            wheels,
+            iterations,
+            residual,
+        })
+    }
+
+    /// Scale of the generalised forces: a residual below `1e-8` of it is
+    /// converged, one above `1e-6` of it after Newton is no steady state.
+    fn scale(&self) -> f64 {
+        self.model.gravity().max(1.0) * 100.0
+    }
+}
+
+/// Damped quasi-Newton on `residual(x) = 0` from `x`: a forward-difference
+/// Jacobian, refreshed only when Broyden's rank-one updates stop making
+/// progress; the first `capped` unknowns (angles and positions) move at
+/// most 0.05 per iteration, and each step backtracks while the residual
+/// does not fall. Returns the solution, its residual and the iterations;
+/// [`DynamicsError::NoSteadyState`] when the residual stays above
+/// `1e-6 scale`.
+fn damped_newton(
+    residual: &Residual<'_>,
+    mut x: DVector<f64>,
+    capped: usize,
+    scale: f64,
+) -> Result<(DVector<f64>, DVector<f64>, usize), DynamicsError> {
+    let nx = x.len();
     let mut f = residual(&x)?;
+    let n = f.len();
     // Forward differences: the residual is exact to round-off, so the
     // Jacobian's accuracy only sets the rate of convergence, not the
     // answer.
@@ -623,7 +1009,7 @@ fn newton_turn(
         // Damped: angles and positions move at most 0.05 per iteration;
         // backtrack while the residual does not fall.
         let mut step = 1.0_f64;
-        let angle_max = (0..coords.len()).map(|k| dx[k].abs()).fold(0.0, f64::max);
+        let angle_max = (0..capped).map(|k| dx[k].abs()).fold(0.0, f64::max);
         if angle_max > 0.05 {
             step = 0.05 / angle_max;
         }
@@ -669,26 +1055,113 @@ fn newton_turn(
             iterations,
         });
     }
-    let (q, u, tau, drive) = unpack(&x);
-    let aux = model.steady_slips(&q, &u)?;
-    let wheels = model.wheel_states(&q, &u, &aux)?;
-    Ok(Trim {
-        roll_rad: q[Coord::Roll as usize],
-        q,
-        u,
-        aux,
-        steer_torque_nm: tau,
-        drive_torque_nm: drive,
-        lateral_accel_mps2: v * yaw_rate,
-        wheels,
-        iterations,
-        residual: f.amax(),
-    })
+    Ok((x, f, iterations))
+}
+
+fn newton_turn(
+    model: &Model,
+    spec: &TurnSpec,
+    guess: Option<&Trim>,
+) -> Result<Trim, DynamicsError> {
+    let sys = TurnSystem::new(model, spec, guess)?;
+    let r = spec.radius_m;
+    if r.is_nan() || r == 0.0 {
+        return Err(DynamicsError::InvalidOption(format!(
+            "turn radius {r} m must be non-zero"
+        )));
+    }
+    let yaw_rate = if r.is_infinite() {
+        0.0
+    } else {
+        spec.speed_mps / r
+    };
+    let x0 = match guess {
+        Some(g) => sys.pack(g),
+        None => sys.start()?,
+    };
+    let (x, f, iterations) = damped_newton(
+        &|x: &DVector<f64>| sys.residual(x, yaw_rate),
+        x0,
+        sys.coords.len(),
+        sys.scale(),
+    )?;
+    sys.trim(&x, yaw_rate, iterations, f.amax())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn v(x: &[f64]) -> DVector<f64> {
+        DVector::from_row_slice(x)
+    }
+
+    /// A branch with a fold: `x₀² + λ² = 0.81`, `x₁ = 2 x₀`, followed from
+    /// two points of its lower half (x₀ < 0) at λ = 0.5 and 0.51. The walk
+    /// passes the fold at λ = 0.9 by parametrising with `x₁` (the middle
+    /// component, which changes most there) and reports the fold, its
+    /// last point on the branch at λ within one step of 0.9.
+    #[test]
+    fn a_branch_that_folds_is_reported_as_a_fold() {
+        let f = |x: &DVector<f64>, lam: f64| -> Result<DVector<f64>, DynamicsError> {
+            Ok(v(&[x[0] * x[0] + lam * lam - 0.81, x[1] - 2.0 * x[0]]))
+        };
+        let at = |lam: f64| {
+            let x0 = -(0.81 - lam * lam).sqrt();
+            v(&[x0, 2.0 * x0, lam])
+        };
+        let w = walk_branch(&f, at(0.5), at(0.51), &[0, 1, 2], 2, 1.0);
+        assert!(matches!(w.end, Walk::Folded), "{w:?}");
+        let z = &w.last;
+        assert!((0.9 - BRANCH_STEP_MAX..=0.9).contains(&z[2]), "{w:?}");
+        let r = f(&z.rows(0, 2).into_owned(), z[2]).unwrap();
+        assert!(r.amax() < 1e-8, "{w:?}");
+        assert!(z[0] < 0.0, "still on the lower half: {w:?}");
+    }
+
+    /// A branch that steepens but does not fold: `x³ + 10⁻³ x = λ − ½`
+    /// (dx/dλ = 1000 at λ = ½), from λ = 0.2 and 0.21. The walk reaches
+    /// λ = 1 and its point there solves the equation.
+    #[test]
+    fn a_steep_branch_is_followed_to_the_end() {
+        let f = |x: &DVector<f64>, lam: f64| -> Result<DVector<f64>, DynamicsError> {
+            Ok(v(&[x[0].powi(3) + 1e-3 * x[0] - (lam - 0.5)]))
+        };
+        let at = |lam: f64| {
+            // Newton on the cubic for the starting points.
+            let mut x = -0.6_f64;
+            for _ in 0..50 {
+                x -= (x.powi(3) + 1e-3 * x - (lam - 0.5)) / (3.0 * x * x + 1e-3);
+            }
+            v(&[x, lam])
+        };
+        let w = walk_branch(&f, at(0.2), at(0.21), &[0, 1], 1, 1.0);
+        let Walk::Reached(z) = &w.end else {
+            panic!("{w:?}")
+        };
+        assert!(z[1] >= 1.0 && z[1] < 1.0 + BRANCH_STEP_MAX, "{w:?}");
+        assert!(f(&z.rows(0, 1).into_owned(), z[1]).unwrap().amax() < 1e-8);
+        assert!(z[0] > 0.79, "{w:?}");
+    }
+
+    /// A residual that fails past a wall (x₀ > 0.3, like a linkage that
+    /// stops assembling) stalls the walk with that failure, its last
+    /// point short of the wall.
+    #[test]
+    fn a_branch_into_a_wall_stalls_with_the_failure() {
+        let f = |x: &DVector<f64>, lam: f64| -> Result<DVector<f64>, DynamicsError> {
+            if x[0] > 0.3 {
+                return Err(DynamicsError::Singular("the wall".into()));
+            }
+            Ok(v(&[x[0] - lam]))
+        };
+        let w = walk_branch(&f, v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
+        let Walk::Stalled(e) = &w.end else {
+            panic!("{w:?}")
+        };
+        assert!(e.to_string().contains("the wall"), "{e}");
+        assert!(w.last[1] <= 0.3 && w.last[1] > 0.29, "{w:?}");
+    }
 
     /// Every reason reads in the units of docs/conventions.md (degrees for
     /// angles, millimetres for lengths and slides) and names what it is
@@ -733,6 +1206,12 @@ mod tests {
                 residual: 0.7,
                 joints: vec![],
             },
+            TurnLimit::Fold {
+                joints: vec![
+                    ("uca_pivot_l".into(), d(-61.3)),
+                    ("colink_pivot".into(), d(4.5)),
+                ],
+            },
         ];
         let text = describe_limits(&why);
         for part in [
@@ -744,6 +1223,7 @@ mod tests {
             "roll +0.50°/(m/s²) over the last step, against 4.40°/(m/s²) for a point mass",
             "(turned furthest from design: `uarm_pivot_l` -64.5°)",
             "Newton finds no steady state a little further (generalised force 7.000e-1 left)",
+            "the steady turns fold back: followed further, they return to smaller lateral accelerations (turned furthest from design: `uca_pivot_l` -61.3°, `colink_pivot` +4.5°)",
         ] {
             assert!(text.contains(part), "{part:?} not in {text:?}");
         }

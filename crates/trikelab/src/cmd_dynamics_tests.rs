@@ -542,19 +542,76 @@ mod trim_research_tests {
         assert!(r.failed.as_deref().unwrap().contains("`colink_pivot`"));
         let json = crate::render::dynamics::trim_json(&r).unwrap();
         assert!(json.contains("\"kind\": \"joint_stop\""), "{json}");
-        // The reference trike's curve ends where Newton stalls; the reason
-        // still says where the linkage was: both upper arms turned further
-        // than the body leans.
+        // The reference trike's curve ends at 40 km/h where its linkage
+        // stops assembling: followed past the last trim of the
+        // continuation in curvature, the branch of steady turns runs into
+        // poses the steering linkage cannot take (session 11; before the
+        // branch was followed this read as a Newton stall).
         let r = curve("reference_2f1r.toml", vec![10.0, 20.0, 30.0, 40.0, 50.0]);
         let l = r.limit.as_ref().unwrap();
         assert_eq!(l.speed_kmh, 40.0, "{l:?}");
-        let Some(TurnLimitReason::NewtonStall { joints, .. }) = l.reasons.last() else {
+        assert!((4.5..4.9).contains(&l.reached_lateral_accel_mps2), "{l:?}");
+        let Some(TurnLimitReason::NotAssembling { message }) = l.reasons.last() else {
             panic!("{l:?}")
         };
-        for arm in ["uarm_pivot_l", "uarm_pivot_r"] {
-            let a = joints.iter().find(|j| j.joint == arm).unwrap();
-            assert!(a.angle_deg.abs() > l.reached_roll_deg.abs(), "{l:?}");
+        assert!(message.contains("pose `dynamics`"), "{message}");
+        let json = crate::render::dynamics::trim_json(&r).unwrap();
+        assert!(json.contains("\"kind\": \"not_assembling\""), "{json}");
+    }
+
+    /// The research trike on a centring bushing (20 N·m/deg, 0.01
+    /// N·m·s/deg, docs/vehicles.md) trims to about 23° of lean at 40 km/h
+    /// on 16 m, and there the branch of steady turns folds back:
+    /// followed by arclength past the last trim, it returns to smaller
+    /// lateral accelerations, so no steady turn lies beyond. The reason
+    /// is the fold, naming the upper arms (turned about 60° and 40°, much
+    /// further than the body leans); turning right gives the mirror image.
+    #[test]
+    #[ignore = "Newton on the research trike: run in release"]
+    fn the_steady_turns_of_a_centred_co_link_fold_back() {
+        use trike_dynamics::trim::TurnLimit;
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let f = dir.join("vehicles/research_2f1r.toml");
+        let text = std::fs::read_to_string(&f).unwrap().replacen(
+            "\n[rear]\n",
+            "\n[[front.bushings]]\njoint = \"colink_pivot\"\nrate_nm_per_deg = 20\ndamping_nms_per_deg = 0.01\n\n[rear]\n",
+            1,
+        );
+        let v = crate::spec::parse_str(&text, &f).unwrap();
+        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
+        let limit = |r: f64| {
+            let e = trike_dynamics::trim::steady_turn(&m, &turn(40.0, r), None).unwrap_err();
+            let trike_dynamics::DynamicsError::NoSteadyTurn {
+                reached_lateral_accel_mps2: a,
+                reached_roll_rad: roll,
+                ref why,
+                ..
+            } = e
+            else {
+                panic!("{e}")
+            };
+            let Some(TurnLimit::Fold { joints }) = why.first() else {
+                panic!("no fold: {e}")
+            };
+            (a, roll, joints.clone(), e.to_string())
+        };
+        let (a, roll, joints, e) = limit(16.0);
+        assert!((4.2..5.2).contains(&a), "{e}");
+        assert!((20.0..27.0).contains(&roll.abs().to_degrees()), "{e}");
+        for arm in ["uca_pivot_l", "uca_pivot_r"] {
+            let (_, angle) = joints.iter().find(|(j, _)| j == arm).unwrap();
+            assert!(angle.abs() > roll.abs(), "{arm}: {e}");
         }
+        assert!(e.contains("the steady turns fold back"), "{e}");
+        let (a2, roll2, joints2, e2) = limit(-16.0);
+        // Mirrored to 1e-5 (the arm's angle to 1e-4 rad: at a fold the
+        // unknowns move fastest along the branch), each side's walk
+        // converging its own points.
+        assert!((a - a2).abs() < 1e-5 * a, "{e} / {e2}");
+        assert!((roll + roll2).abs() < 1e-5, "{e} / {e2}");
+        let (_, l) = joints.iter().find(|(j, _)| j == "uca_pivot_l").unwrap();
+        let (_, r) = joints2.iter().find(|(j, _)| j == "uca_pivot_r").unwrap();
+        assert!((l + r).abs() < 1e-4, "{l} {r}: {e} / {e2}");
     }
 
     /// Issue 15's lean limit of a front end whose arms are short for its

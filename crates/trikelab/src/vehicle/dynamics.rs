@@ -331,6 +331,12 @@ pub enum TurnLimitReason {
         /// The internal joints turned furthest from design, deg.
         joints: Vec<JointAngle>,
     },
+    /// The branch of steady turns folds back to smaller lateral
+    /// accelerations.
+    Fold {
+        /// The internal joints turned furthest from design, deg.
+        joints: Vec<JointAngle>,
+    },
     /// The linkage does not assemble a little further.
     NotAssembling {
         /// The pose solver's message.
@@ -424,6 +430,9 @@ impl TurnLimitReason {
             } => TurnLimitReason::LeanLimit {
                 roll_gain_deg_per_mps2: roll_gain.to_degrees(),
                 point_mass_gain_deg_per_mps2: point_mass_gain.to_degrees(),
+                joints: joint_angles(joints),
+            },
+            L::Fold { joints } => TurnLimitReason::Fold {
                 joints: joint_angles(joints),
             },
             L::NotAssembling(m) => TurnLimitReason::NotAssembling { message: m.clone() },
