@@ -259,8 +259,8 @@ struct WalkResult {
 /// an unknown where the branch turns), and solves [`damped_newton`] for
 /// the rest, λ free. The first `capped` unknowns are angles or
 /// positions. It ends when λ reaches 1, when λ falls back below the
-/// largest reached (a fold: past it no solution lies next to the branch at
-/// larger λ), when a step fails at 1/64 of the first step's length (the
+/// largest reached at two points in a row (a fold: past it no solution
+/// lies next to the branch at larger λ), when a step fails at 1/64 of the first step's length (the
 /// failure is kept), or after [`BRANCH_STEPS`] steps. Step lengths grow by
 /// 1.5 after a success up to [`BRANCH_STEP_MAX`] and halve after a
 /// failure.
@@ -295,6 +295,7 @@ fn walk_branch(
     }
     let mut length = first;
     let mut lam_max = zb[nx];
+    let mut below = 0usize;
     for _ in 0..BRANCH_STEPS {
         if length < first / 64.0 {
             return out;
@@ -332,14 +333,22 @@ fn walk_branch(
                     out.end = Walk::Reached(z);
                     return out;
                 }
+                // Two points in a row below the largest λ make a fold (one
+                // could be Newton's tolerance on a branch that only stands
+                // nearly vertical).
                 if lam < lam_max {
-                    out.end = Walk::Folded;
-                    return out;
+                    below += 1;
+                    if below >= 2 {
+                        out.end = Walk::Folded;
+                        return out;
+                    }
+                } else {
+                    below = 0;
+                    lam_max = lam;
+                    out.last = z.clone();
+                    out.last_residual = fy.amax();
                 }
-                lam_max = lam;
                 out.end = Walk::OutOfSteps;
-                out.last = z.clone();
-                out.last_residual = fy.amax();
                 za = std::mem::replace(&mut zb, z);
                 length = (1.5 * length).min(BRANCH_STEP_MAX);
             }
