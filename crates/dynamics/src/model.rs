@@ -893,20 +893,7 @@ impl Model {
     /// The joint stops (not bushings) engaged at `q`: joint name,
     /// coordinate, and the limit it is beyond (rad or m).
     pub fn engaged_stops(&self, q: &DVector<f64>) -> Vec<(String, f64, f64)> {
-        self.stops
-            .iter()
-            .filter(|(st, _)| st.min < st.max)
-            .filter_map(|(st, c)| {
-                let x = *q.get(*c)?;
-                if x > st.max {
-                    Some((st.joint.clone(), x, st.max))
-                } else if x < st.min {
-                    Some((st.joint.clone(), x, st.min))
-                } else {
-                    None
-                }
-            })
-            .collect()
+        self.stops_reached(q, 0.0)
     }
 
     /// The joint stops (not bushings) reached at `q`: engaged, or within

@@ -458,6 +458,33 @@ mod trim_research_tests {
         }
     }
 
+    /// The model of a vehicle file's text `text`, read as if at `f` (its
+    /// relative paths resolve from there).
+    fn model_of_text(text: &str, f: &std::path::Path) -> trike_dynamics::model::Model {
+        let v = crate::spec::parse_str(text, f).unwrap();
+        crate::dynamics::model_with_elements(&v).unwrap().0
+    }
+
+    /// The limit of a turn beyond it: lateral acceleration and roll
+    /// reached, the reasons, and the error's text.
+    fn limit_of(
+        m: &trike_dynamics::model::Model,
+        spec: &trike_dynamics::trim::TurnSpec,
+    ) -> (f64, f64, Vec<trike_dynamics::trim::TurnLimit>, String) {
+        let e = trike_dynamics::trim::steady_turn(m, spec, None).unwrap_err();
+        let text = e.to_string();
+        let trike_dynamics::DynamicsError::NoSteadyTurn {
+            reached_lateral_accel_mps2,
+            reached_roll_rad,
+            why,
+            ..
+        } = e
+        else {
+            panic!("{text}")
+        };
+        (reached_lateral_accel_mps2, reached_roll_rad, why, text)
+    }
+
     /// A turn beyond the vehicle's limit is a typed error that says where
     /// the steady turns end and why (the research co-link on its stop),
     /// the same for a left and a right turn. The continuation subdivides
@@ -471,15 +498,7 @@ mod trim_research_tests {
             crate::dynamics::model_with_elements(&v).unwrap().0
         };
         let m = model("research_2f1r.toml");
-        let e = trike_dynamics::trim::steady_turn(&m, &turn(30.0, 20.0), None).unwrap_err();
-        let trike_dynamics::DynamicsError::NoSteadyTurn {
-            reached_lateral_accel_mps2: a,
-            ref why,
-            ..
-        } = e
-        else {
-            panic!("{e}")
-        };
+        let (a, _, why, e) = limit_of(&m, &turn(30.0, 20.0));
         assert!((1.4..2.4).contains(&a), "{e}");
         assert!(
             why.iter().any(|l| matches!(l,
@@ -487,20 +506,9 @@ mod trim_research_tests {
                     if joint == "colink_pivot")),
             "{e}"
         );
-        assert!(
-            e.to_string()
-                .contains("`colink_pivot` is on its motion limit"),
-            "{e}"
-        );
+        assert!(e.contains("`colink_pivot` is on its motion limit"), "{e}");
         // The same turn to the right: the same limit, mirrored.
-        let e2 = trike_dynamics::trim::steady_turn(&m, &turn(30.0, -20.0), None).unwrap_err();
-        let trike_dynamics::DynamicsError::NoSteadyTurn {
-            reached_lateral_accel_mps2: a2,
-            ..
-        } = e2
-        else {
-            panic!("{e2}")
-        };
+        let (a2, ..) = limit_of(&m, &turn(30.0, -20.0));
         assert!((a - a2).abs() < 1e-6 * a, "{a} vs {a2}");
     }
 
@@ -577,23 +585,13 @@ mod trim_research_tests {
             "\n[[front.bushings]]\njoint = \"colink_pivot\"\nrate_nm_per_deg = 20\ndamping_nms_per_deg = 0.01\n\n[rear]\n",
             1,
         );
-        let v = crate::spec::parse_str(&text, &f).unwrap();
-        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
+        let m = model_of_text(&text, &f);
         let limit = |r: f64| {
-            let e = trike_dynamics::trim::steady_turn(&m, &turn(40.0, r), None).unwrap_err();
-            let trike_dynamics::DynamicsError::NoSteadyTurn {
-                reached_lateral_accel_mps2: a,
-                reached_roll_rad: roll,
-                ref why,
-                ..
-            } = e
-            else {
-                panic!("{e}")
-            };
+            let (a, roll, why, e) = limit_of(&m, &turn(40.0, r));
             let Some(TurnLimit::Fold { joints }) = why.first() else {
                 panic!("no fold: {e}")
             };
-            (a, roll, joints.clone(), e.to_string())
+            (a, roll, joints.clone(), e)
         };
         let (a, roll, joints, e) = limit(16.0);
         assert!((4.2..5.2).contains(&a), "{e}");
@@ -644,18 +642,8 @@ mod trim_research_tests {
             assert!(text.contains(from), "{from}");
             text = text.replace(from, to);
         }
-        let v = crate::spec::parse_str(&text, &f).unwrap();
-        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
-        let e = trike_dynamics::trim::steady_turn(&m, &turn(40.0, 16.0), None).unwrap_err();
-        let trike_dynamics::DynamicsError::NoSteadyTurn {
-            reached_lateral_accel_mps2: a,
-            reached_roll_rad: roll,
-            ref why,
-            ..
-        } = e
-        else {
-            panic!("{e}")
-        };
+        let m = model_of_text(&text, &f);
+        let (a, roll, why, e) = limit_of(&m, &turn(40.0, 16.0));
         assert!((5.0..6.2).contains(&a), "{e}");
         assert!((27.0..33.0).contains(&roll.abs().to_degrees()), "{e}");
         let Some(TurnLimit::LeanLimit { joints, .. }) = why
