@@ -136,6 +136,22 @@ pub enum DynamicsError {
         /// Closure equations plus internal coordinates.
         equations: usize,
     },
+    /// A steady turn found with a wheel carrying less than
+    /// [`trim::WHEEL_LIFT_FRACTION`] of its straight-running load: the
+    /// vehicle balances on the others, which is no steady turn of a
+    /// three-wheeler (the continuation stops before it).
+    #[error(
+        "wheel `{wheel}` carries {load_n:.1} N, under {:.0} % of its {straight_load_n:.1} N in straight running",
+        100.0 * trim::WHEEL_LIFT_FRACTION
+    )]
+    WheelOff {
+        /// The wheel.
+        wheel: String,
+        /// Its load in the turn, N.
+        load_n: f64,
+        /// Its load in straight running at the same speed, N.
+        straight_load_n: f64,
+    },
     /// A number is not finite.
     #[error("{what} is not finite ({value})")]
     NotFinite {

@@ -468,6 +468,9 @@ struct WheelPlacement {
 /// the driven Jacobian's factor when asked for.
 type LinkagePose = (Pose, PoseInput, SolveCache, Option<PlanFactor>);
 
+/// Step counts of [`Model::walk_out`], tried in turn.
+const WALK_OUT_STEPS: [usize; 3] = [4, 16, 64];
+
 /// Kinematics with the partial velocities `W_b` (6 × m) and `B` (n × m).
 #[derive(Debug, Clone)]
 struct Partials {
@@ -1120,29 +1123,7 @@ impl Model {
         factored: bool,
     ) -> Result<LinkagePose, DynamicsError> {
         self.check_len("the coordinates q", q, self.n_coords())?;
-        let drivers = self
-            .drivers
-            .iter()
-            .enumerate()
-            .map(|(k, d)| match d {
-                Driver::JointAngle { joint, .. } => Driver::JointAngle {
-                    joint: *joint,
-                    angle_rad: q[6 + k],
-                },
-                Driver::JointSlide { joint, .. } => Driver::JointSlide {
-                    joint: *joint,
-                    travel_m: q[6 + k],
-                },
-                other => other.clone(),
-            })
-            .collect();
-        let inp = PoseInput { drivers };
-        let params = SolverParams {
-            tolerance: 1e-13,
-            max_iterations: 60,
-            max_branch_jump_rad: std::f64::consts::PI,
-            singular_ratio: 1e-12,
-        };
+        let inp = self.pose_input(q, 1.0);
         let (start, mut cache) = match warm {
             Some(w) => {
                 let mut d = DVector::zeros(self.linkage.unknown_count());
@@ -1165,17 +1146,83 @@ impl Model {
             }
             None => (self.design.clone(), SolveCache::default()),
         };
-        let (l, plan, label) = (&self.linkage, &self.plan, "dynamics");
-        let (s, factor) = if factored {
-            let (s, f) = solve_factored(l, plan, &mut cache, &inp, &start, &params, label)?;
-            (s, Some(f))
-        } else {
-            (
-                solve_cached(l, plan, &mut cache, &inp, &start, &params, label)?,
-                None,
-            )
+        match self.solve_linkage(&mut cache, &inp, &start, factored) {
+            Ok((pose, factor)) => Ok((pose, inp, cache, factor)),
+            Err(e) if warm.is_none() && self.n_internal > 0 => {
+                self.walk_out(q, factored).ok_or(DynamicsError::Solve(e))
+            }
+            Err(e) => Err(DynamicsError::Solve(e)),
+        }
+    }
+
+    /// The linkage's drivers at `fraction` of the internal coordinates of
+    /// `q` (1: at `q`; 0: the design pose).
+    fn pose_input(&self, q: &DVector<f64>, fraction: f64) -> PoseInput {
+        let drivers = self
+            .drivers
+            .iter()
+            .enumerate()
+            .map(|(k, d)| match d {
+                Driver::JointAngle { joint, .. } => Driver::JointAngle {
+                    joint: *joint,
+                    angle_rad: fraction * q[6 + k],
+                },
+                Driver::JointSlide { joint, .. } => Driver::JointSlide {
+                    joint: *joint,
+                    travel_m: fraction * q[6 + k],
+                },
+                other => other.clone(),
+            })
+            .collect();
+        PoseInput { drivers }
+    }
+
+    /// One Newton solve of the linkage from `start`, factored or not.
+    fn solve_linkage(
+        &self,
+        cache: &mut SolveCache,
+        inp: &PoseInput,
+        start: &Pose,
+        factored: bool,
+    ) -> Result<(Pose, Option<PlanFactor>), trike_kinematics::solve::SolveError> {
+        let params = SolverParams {
+            tolerance: 1e-13,
+            max_iterations: 60,
+            max_branch_jump_rad: std::f64::consts::PI,
+            singular_ratio: 1e-12,
         };
-        Ok((s.pose, inp, cache, factor))
+        let (l, plan, label) = (&self.linkage, &self.plan, "dynamics");
+        if factored {
+            let (s, f) = solve_factored(l, plan, cache, inp, start, &params, label)?;
+            Ok((s.pose, Some(f)))
+        } else {
+            Ok((solve_cached(l, plan, cache, inp, start, &params, label)?.pose, None))
+        }
+    }
+
+    /// The linkage pose at `q` reached from the design pose in steps: the
+    /// internal coordinates move from design to `q` in [`WALK_OUT_STEPS`]
+    /// equal steps (each solve starting from the last pose), and in four
+    /// times as many when a step fails. A pose far from design that
+    /// Newton does not reach in one solve is found on the branch of poses
+    /// that joins it to the design — the branch the vehicle moves along —
+    /// rather than on another assembly of the same drivers. `None` when
+    /// every subdivision fails (the linkage does not assemble there).
+    fn walk_out(&self, q: &DVector<f64>, factored: bool) -> Option<LinkagePose> {
+        'refine: for steps in WALK_OUT_STEPS {
+            let mut pose = self.design.clone();
+            let mut cache = SolveCache::default();
+            for i in 1..=steps {
+                let inp = self.pose_input(q, i as f64 / steps as f64);
+                let last = i == steps;
+                match self.solve_linkage(&mut cache, &inp, &pose, factored && last) {
+                    Ok((p, factor)) if last => return Some((p, inp, cache, factor)),
+                    Ok((p, _)) => pose = p,
+                    Err(_) => continue 'refine,
+                }
+            }
+        }
+        None
     }
 
     /// Velocity-level kinematics at `q` (linkage solved from the design

@@ -110,20 +110,21 @@ pub fn steady_turn(
     if spec.radius_m.is_infinite() {
         return newton_turn(model, spec, guess);
     }
-    if let Some(g) = guess
-        && let Ok(t) = newton_turn(model, spec, Some(g))
-    {
-        return Ok(t);
-    }
-    let v = spec.speed_mps;
-    let a_lat = (v * v / spec.radius_m).abs();
-    let steps = ((a_lat / CONTINUATION_STEP_MPS2).ceil() as usize).clamp(1, 400);
     let straight = TurnSpec {
         radius_m: f64::INFINITY,
         ..spec.clone()
     };
     let mut t = newton_turn(model, &straight, None)?;
     let straight_trim = t.clone();
+    if let Some(g) = guess
+        && let Ok(t) = newton_turn(model, spec, Some(g))
+        && loaded(&t, &straight_trim).is_ok()
+    {
+        return Ok(t);
+    }
+    let v = spec.speed_mps;
+    let a_lat = (v * v / spec.radius_m).abs();
+    let steps = ((a_lat / CONTINUATION_STEP_MPS2).ceil() as usize).clamp(1, 400);
     let mut before: Option<(Trim, f64)> = None;
     let mut iterations = t.iterations;
     // Continuation in curvature, κ = λ/R with λ from 0 to 1: a step that
@@ -140,7 +141,10 @@ pub fn steady_turn(
             radius_m: spec.radius_m / next,
             ..spec.clone()
         };
-        match newton_turn(model, &step, Some(&t)) {
+        match newton_turn(model, &step, Some(&t)).and_then(|tn| {
+            loaded(&tn, &straight_trim)?;
+            Ok(tn)
+        }) {
             Ok(tn) => {
                 iterations += tn.iterations;
                 before = Some((std::mem::replace(&mut t, tn), lam));
@@ -156,7 +160,13 @@ pub fn steady_turn(
                 // steps.
                 let gain = before.as_ref().map(|b| (b.0.clone(), t.clone()));
                 if let Some((b, lam_b)) = before.take() {
-                    let branch = follow_branch(model, spec, (b, lam_b), (t.clone(), lam));
+                    let branch = follow_branch(
+                        model,
+                        spec,
+                        &straight_trim,
+                        (b, lam_b),
+                        (t.clone(), lam),
+                    );
                     iterations += branch.iterations;
                     match branch.end {
                         BranchEnd::Reached(mut tn) => {
@@ -182,10 +192,28 @@ pub fn steady_turn(
     Ok(t)
 }
 
+/// Whether every wheel of `t` carries at least [`WHEEL_LIFT_FRACTION`]
+/// of its load in `straight` running: [`DynamicsError::WheelOff`] names
+/// the first that does not.
+fn loaded(t: &Trim, straight: &Trim) -> Result<(), DynamicsError> {
+    for (w, s) in t.wheels.iter().zip(&straight.wheels) {
+        if s.fz_n > 0.0 && !(w.fz_n >= WHEEL_LIFT_FRACTION * s.fz_n) {
+            return Err(DynamicsError::WheelOff {
+                wheel: w.wheel.clone(),
+                load_n: w.fz_n,
+                straight_load_n: s.fz_n,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A residual `F(x)` of a system of equations.
 type Residual<'a> = dyn Fn(&DVector<f64>) -> Result<DVector<f64>, DynamicsError> + 'a;
 /// A residual `F(x, λ)` of a family of systems of equations in `λ`.
 type BranchResidual<'a> = dyn Fn(&DVector<f64>, f64) -> Result<DVector<f64>, DynamicsError> + 'a;
+/// A test a solution `[x; λ]` of a branch must pass to be on it.
+type Accept<'a> = dyn Fn(&DVector<f64>) -> Result<(), DynamicsError> + 'a;
 
 /// How following the branch of steady turns ended.
 enum BranchEnd {
@@ -266,6 +294,7 @@ struct WalkResult {
 /// failure.
 fn walk_branch(
     residual: &BranchResidual<'_>,
+    accept: &Accept<'_>,
     za: DVector<f64>,
     zb: DVector<f64>,
     candidates: &[usize],
@@ -324,10 +353,14 @@ fn walk_branch(
             residual(&z.rows(0, nx).into_owned(), z[nx])
         };
         let capped_here = if k < capped { capped - 1 } else { capped };
-        match damped_newton(&f, y0, capped_here, scale) {
-            Ok((y, fy, it)) => {
+        let solved = damped_newton(&f, y0, capped_here, scale).and_then(|(y, fy, it)| {
+            let z = full(&y);
+            accept(&z)?;
+            Ok((z, fy, it))
+        });
+        match solved {
+            Ok((z, fy, it)) => {
                 out.iterations += it;
-                let z = full(&y);
                 let lam = z[nx];
                 if lam >= 1.0 {
                     out.end = Walk::Reached(z);
@@ -366,7 +399,13 @@ fn walk_branch(
 /// [`walk_branch`], parametrised by λ or by a coordinate; where it
 /// reaches λ = 1, the trim there is solved by Newton at exactly `spec`
 /// from the nearer point of the branch.
-fn follow_branch(model: &Model, spec: &TurnSpec, a: (Trim, f64), b: (Trim, f64)) -> Branch {
+fn follow_branch(
+    model: &Model,
+    spec: &TurnSpec,
+    straight: &Trim,
+    a: (Trim, f64),
+    b: (Trim, f64),
+) -> Branch {
     let mut out = Branch {
         end: BranchEnd::OutOfSteps,
         last: b.0.clone(),
@@ -400,6 +439,7 @@ fn follow_branch(model: &Model, spec: &TurnSpec, a: (Trim, f64), b: (Trim, f64))
     let candidates: Vec<usize> = (0..nc).chain(std::iter::once(nx)).collect();
     let walk = walk_branch(
         &|x: &DVector<f64>, lam: f64| sys.residual(x, yaw_per_lam * lam),
+        &|z: &DVector<f64>| loaded(&trim_of(z, 0.0)?, straight),
         z_of(&a.0, a.1),
         z_of(&b.0, b.1),
         &candidates,
@@ -417,7 +457,11 @@ fn follow_branch(model: &Model, spec: &TurnSpec, a: (Trim, f64), b: (Trim, f64))
             let past = trim_of(&z, 0.0);
             let done = past
                 .and_then(|p| newton_turn(model, spec, Some(&p)))
-                .or_else(|_| newton_turn(model, spec, Some(&out.last)));
+                .or_else(|_| newton_turn(model, spec, Some(&out.last)))
+                .and_then(|t| {
+                    loaded(&t, straight)?;
+                    Ok(t)
+                });
             match done {
                 Ok(t) => {
                     out.iterations += t.iterations;
@@ -749,6 +793,22 @@ fn turn_limit(
             })
         }
         DynamicsError::NoSteadyState { .. } => {}
+        DynamicsError::WheelOff {
+            wheel,
+            load_n,
+            straight_load_n,
+        } => {
+            if !why
+                .iter()
+                .any(|w| matches!(w, TurnLimit::WheelLift { wheel: x, .. } if x == wheel))
+            {
+                why.push(TurnLimit::WheelLift {
+                    wheel: wheel.clone(),
+                    load_n: *load_n,
+                    straight_load_n: *straight_load_n,
+                });
+            }
+        }
         other => why.push(TurnLimit::NextStep(other.to_string())),
     }
     DynamicsError::NoSteadyTurn {
@@ -1026,7 +1086,7 @@ fn damped_newton(
         for _ in 0..12 {
             let xn = &x + &dx * step;
             if let Ok(fn_) = residual(&xn)
-                && fn_.amax() < f.amax()
+                && fn_.norm() < f.norm()
             {
                 accepted = Some((xn, fn_));
                 break;
@@ -1035,7 +1095,7 @@ fn damped_newton(
         }
         match accepted {
             Some((xn, fn_)) => {
-                let slow = fn_.amax() > 0.5 * f.amax();
+                let slow = fn_.norm() > 0.5 * f.norm();
                 // Broyden's rank-one update with the step taken.
                 let sx = &xn - &x;
                 let yf = &fn_ - &f;
@@ -1119,7 +1179,7 @@ mod tests {
             let x0 = -(0.81 - lam * lam).sqrt();
             v(&[x0, 2.0 * x0, lam])
         };
-        let w = walk_branch(&f, at(0.5), at(0.51), &[0, 1, 2], 2, 1.0);
+        let w = walk_branch(&f, &|_| Ok(()), at(0.5), at(0.51), &[0, 1, 2], 2, 1.0);
         assert!(matches!(w.end, Walk::Folded), "{w:?}");
         let z = &w.last;
         assert!((0.9 - BRANCH_STEP_MAX..=0.9).contains(&z[2]), "{w:?}");
@@ -1144,7 +1204,7 @@ mod tests {
             }
             v(&[x, lam])
         };
-        let w = walk_branch(&f, at(0.2), at(0.21), &[0, 1], 1, 1.0);
+        let w = walk_branch(&f, &|_| Ok(()), at(0.2), at(0.21), &[0, 1], 1, 1.0);
         let Walk::Reached(z) = &w.end else {
             panic!("{w:?}")
         };
@@ -1164,12 +1224,41 @@ mod tests {
             }
             Ok(v(&[x[0] - lam]))
         };
-        let w = walk_branch(&f, v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
+        let w = walk_branch(&f, &|_| Ok(()), v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
         let Walk::Stalled(e) = &w.end else {
             panic!("{w:?}")
         };
         assert!(e.to_string().contains("the wall"), "{e}");
         assert!(w.last[1] <= 0.3 && w.last[1] > 0.29, "{w:?}");
+    }
+
+    /// A point the acceptance test rejects (λ > 0.4, like a turn with a
+    /// wheel off the ground) stalls the walk as a residual failure would:
+    /// with the test's error, its last point short of the rejected
+    /// stretch, though the residual there is fine.
+    #[test]
+    fn a_point_the_test_rejects_ends_the_walk_with_its_error() {
+        let f = |x: &DVector<f64>, lam: f64| -> Result<DVector<f64>, DynamicsError> {
+            Ok(v(&[x[0] - lam]))
+        };
+        let accept = |z: &DVector<f64>| {
+            if z[1] > 0.4 {
+                Err(DynamicsError::WheelOff {
+                    wheel: "front_r".into(),
+                    load_n: 12.0,
+                    straight_load_n: 600.0,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        let w = walk_branch(&f, &accept, v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
+        let Walk::Stalled(e) = &w.end else {
+            panic!("{w:?}")
+        };
+        assert!(matches!(e, DynamicsError::WheelOff { .. }), "{e}");
+        assert!(e.to_string().contains("`front_r` carries 12.0 N"), "{e}");
+        assert!(w.last[1] <= 0.4 && w.last[1] > 0.39, "{w:?}");
     }
 
     /// Every reason reads in the units of docs/conventions.md (degrees for

@@ -659,6 +659,7 @@ fn issue_18_errors_in_the_format_asked_for() {
     // A validation error of `eigen --format json`.
     let (path, text) = shipped("reference_2f1r");
     let v = text.replacen("mass_kg = 58.0", "mass_kg = 1e300", 1);
+    let line = text.find("mass_kg = 58.0").map(|i| 1 + text[..i].matches('\n').count());
     let copy = path.with_file_name(format!("i18_fmt_{}.toml", std::process::id()));
     std::fs::write(&copy, v).expect("write");
     let (code, _, err) =
@@ -667,7 +668,8 @@ fn issue_18_errors_in_the_format_asked_for() {
     assert_eq!(code, 1);
     let j: serde_json::Value = serde_json::from_str(err.trim()).expect("JSON");
     assert_eq!(j["errors"][0]["key"], "parts[1].mass_kg", "{j}");
-    assert_eq!(j["errors"][0]["line"], 54, "{j}");
+    assert_eq!(j["errors"][0]["line"].as_u64(), line.map(|l| l as u64), "{j}");
+    assert_eq!(j["errors"][0]["col"], 11, "{j}");
 }
 
 /// Issue 18: in a left turn the trim printed camber +11.8 / +13.7 / +11.2°
