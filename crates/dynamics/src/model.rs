@@ -1196,7 +1196,10 @@ impl Model {
             let (s, f) = solve_factored(l, plan, cache, inp, start, &params, label)?;
             Ok((s.pose, Some(f)))
         } else {
-            Ok((solve_cached(l, plan, cache, inp, start, &params, label)?.pose, None))
+            Ok((
+                solve_cached(l, plan, cache, inp, start, &params, label)?.pose,
+                None,
+            ))
         }
     }
 

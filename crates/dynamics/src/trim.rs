@@ -160,13 +160,8 @@ pub fn steady_turn(
                 // steps.
                 let gain = before.as_ref().map(|b| (b.0.clone(), t.clone()));
                 if let Some((b, lam_b)) = before.take() {
-                    let branch = follow_branch(
-                        model,
-                        spec,
-                        &straight_trim,
-                        (b, lam_b),
-                        (t.clone(), lam),
-                    );
+                    let branch =
+                        follow_branch(model, spec, &straight_trim, (b, lam_b), (t.clone(), lam));
                     iterations += branch.iterations;
                     match branch.end {
                         BranchEnd::Reached(mut tn) => {
@@ -197,7 +192,7 @@ pub fn steady_turn(
 /// the first that does not.
 fn loaded(t: &Trim, straight: &Trim) -> Result<(), DynamicsError> {
     for (w, s) in t.wheels.iter().zip(&straight.wheels) {
-        if s.fz_n > 0.0 && !(w.fz_n >= WHEEL_LIFT_FRACTION * s.fz_n) {
+        if s.fz_n > 0.0 && (w.fz_n.is_nan() || w.fz_n < WHEEL_LIFT_FRACTION * s.fz_n) {
             return Err(DynamicsError::WheelOff {
                 wheel: w.wheel.clone(),
                 load_n: w.fz_n,
@@ -1224,7 +1219,15 @@ mod tests {
             }
             Ok(v(&[x[0] - lam]))
         };
-        let w = walk_branch(&f, &|_| Ok(()), v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
+        let w = walk_branch(
+            &f,
+            &|_| Ok(()),
+            v(&[0.1, 0.1]),
+            v(&[0.11, 0.11]),
+            &[0, 1],
+            1,
+            1.0,
+        );
         let Walk::Stalled(e) = &w.end else {
             panic!("{w:?}")
         };
@@ -1252,7 +1255,15 @@ mod tests {
                 Ok(())
             }
         };
-        let w = walk_branch(&f, &accept, v(&[0.1, 0.1]), v(&[0.11, 0.11]), &[0, 1], 1, 1.0);
+        let w = walk_branch(
+            &f,
+            &accept,
+            v(&[0.1, 0.1]),
+            v(&[0.11, 0.11]),
+            &[0, 1],
+            1,
+            1.0,
+        );
         let Walk::Stalled(e) = &w.end else {
             panic!("{w:?}")
         };

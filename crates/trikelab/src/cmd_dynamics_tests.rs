@@ -465,13 +465,22 @@ mod trim_research_tests {
         crate::dynamics::model_with_elements(&v).unwrap().0
     }
 
-    /// The reference trike with its shock's eyes above the arms' pivots and
+    /// The text of the reference trike's session-1–12 layout (the fixture
+    /// `tests/data/reference_2f1r_session12.toml`: 135 mm arms pivoted
+    /// 60 mm off the centreline) and the path its relative paths resolve
+    /// from (the shipped file's).
+    fn reference_session12() -> (String, std::path::PathBuf) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text =
+            std::fs::read_to_string(root.join("tests/data/reference_2f1r_session12.toml")).unwrap();
+        (text, root.join("configs/vehicles/reference_2f1r.toml"))
+    }
+
+    /// The reference trike's session-1–12 layout with its shock's eyes above the arms' pivots and
     /// its drop pin below the tie-rod balls (docs/vehicles.md): a
     /// short-armed front end whose steady turns end near 30° of lean.
     fn reference_with_eyes_over_pivots_and_low_drop_pin() -> trike_dynamics::model::Model {
-        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("configs/vehicles/reference_2f1r.toml");
-        let mut text = std::fs::read_to_string(&f).unwrap();
+        let (mut text, f) = reference_session12();
         for (from, to) in [
             (
                 "shock_mount  = { xyz = [-15, 85, 246.25]",
@@ -553,25 +562,30 @@ mod trim_research_tests {
     /// at 10–40 km/h, stops at 50 km/h (9.65 m/s²: its turns end near
     /// 6.2 m/s² and 36° of roll) and names the co-link's stop in degrees,
     /// with the roll signed as the rows' (a left turn leans negative,
-    /// docs/conventions.md).
+    /// docs/conventions.md); the reference trike's curve on 20 m has no
+    /// limit (`null`), and on 10 m it ends in a fold.
     #[test]
     #[ignore = "Newton on a trike: run in release"]
     fn the_trim_report_gives_the_limit_as_data() {
         use crate::vehicle::dynamics::{TrimOptions, TurnLimitReason};
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles");
-        // The steady-circle curve of a shipped trike on 20 m.
-        let curve = |file: &str, speeds_kmh: Vec<f64>| {
+        // The steady-circle curve of a shipped trike on `radius_m`.
+        let curve = |file: &str, radius_m: f64, speeds_kmh: Vec<f64>| {
             crate::Vehicle::load(&dir.join(file))
                 .unwrap()
                 .trim(&TrimOptions {
                     speeds_kmh,
-                    radius_m: 20.0,
+                    radius_m,
                     drive_wheel: None,
                     modes: false,
                 })
                 .unwrap()
         };
-        let r = curve("research_2f1r.toml", vec![10.0, 20.0, 30.0, 40.0, 50.0]);
+        let r = curve(
+            "research_2f1r.toml",
+            20.0,
+            vec![10.0, 20.0, 30.0, 40.0, 50.0],
+        );
         assert_eq!(r.trims.len(), 4);
         let l = r.limit.as_ref().unwrap();
         assert_eq!(l.speed_kmh, 50.0);
@@ -587,24 +601,133 @@ mod trim_research_tests {
         assert!(r.failed.as_deref().unwrap().contains("`colink_pivot`"));
         let json = crate::render::dynamics::trim_json(&r).unwrap();
         assert!(json.contains("\"kind\": \"joint_stop\""), "{json}");
-        // The reference trike's curve ends at 40 km/h where its linkage
-        // stops assembling: followed past the last trim of the
-        // continuation in curvature, the branch of steady turns runs into
-        // poses the steering linkage cannot take (session 11; before the
-        // branch was followed this read as a Newton stall).
-        let r = curve("reference_2f1r.toml", vec![10.0, 20.0, 30.0, 40.0, 50.0]);
+        // The reference trike (its front end since session 13 a
+        // parallelogram spanning the track, docs/vehicles.md) trims the
+        // whole curve on 20 m, to 9.65 m/s² at 50 km/h: no limit.
+        let r = curve(
+            "reference_2f1r.toml",
+            20.0,
+            vec![10.0, 20.0, 30.0, 40.0, 50.0],
+        );
+        assert_eq!(r.trims.len(), 5, "{:?}", r.limit);
+        assert!(r.limit.is_none() && r.failed.is_none());
+        // On 10 m it trims to 40 km/h (12.35 m/s², past 1.2 g) and ends
+        // before 50 km/h where the branch of steady turns folds back, near
+        // 12.7 m/s² and 57° of lean (the rear tire at about 5.2° of side
+        // slip, at the edge of what counts as saturated: on 15 m the last
+        // point found has it below the 5 % slope, on 10 m just above).
+        let r = curve(
+            "reference_2f1r.toml",
+            10.0,
+            vec![10.0, 20.0, 30.0, 40.0, 50.0],
+        );
+        assert_eq!(r.trims.len(), 4, "{:?}", r.limit);
         let l = r.limit.as_ref().unwrap();
-        assert_eq!(l.speed_kmh, 40.0, "{l:?}");
-        assert!((4.5..4.9).contains(&l.reached_lateral_accel_mps2), "{l:?}");
-        let Some(TurnLimitReason::NotAssembling { message }) = l.reasons.last() else {
-            panic!("{l:?}")
-        };
-        assert!(message.contains("pose `dynamics`"), "{message}");
+        assert_eq!(l.speed_kmh, 50.0, "{l:?}");
+        assert!(
+            (12.35..13.0).contains(&l.reached_lateral_accel_mps2),
+            "{l:?}"
+        );
+        assert!((50.0..62.0).contains(&-l.reached_roll_deg), "{l:?}");
+        assert!(
+            matches!(l.reasons.first(), Some(TurnLimitReason::Fold { .. })),
+            "{l:?}"
+        );
         let json = crate::render::dynamics::trim_json(&r).unwrap();
-        assert!(json.contains("\"kind\": \"not_assembling\""), "{json}");
+        assert!(json.contains("\"kind\": \"fold\""), "{json}");
     }
 
-    /// The reference trike with its shock's eyes above the arms' pivots and
+    /// Issue 15: "make trims succeed for both trikes at every speed of
+    /// 10–50 km/h and radius of 10–100 m whose lateral acceleration is at
+    /// most 0.8 g". The reference trike, its front end a parallelogram
+    /// spanning the track since session 13, trims every such turn of the
+    /// grid as steady-circle curves (each speed from the last), turning
+    /// left and right. Each leans at least as far as a point mass would
+    /// (`atan(a/g)`: the wheels' crowns and gyroscopic moments ask for
+    /// more, docs/tires.md), the two front wheels share their load to 10 %
+    /// (the shock takes no tilt, so no load moves across the track), and a
+    /// right turn mirrors the left to 1e-5 of its roll (Newton's tolerance).
+    #[test]
+    #[ignore = "Newton on a trike: run in release"]
+    fn the_reference_trike_trims_every_turn_to_0_8_g() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/vehicles/reference_2f1r.toml");
+        let v = crate::spec::load(&f).unwrap();
+        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
+        let g = m.gravity();
+        let mut turns = 0;
+        for r in [10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 70.0, 100.0] {
+            let mut sides: Vec<Vec<f64>> = Vec::new();
+            for sign in [1.0, -1.0] {
+                let mut last: Option<trike_dynamics::trim::Trim> = None;
+                let mut rolls = Vec::new();
+                for kmh in [10.0, 20.0, 30.0, 40.0, 50.0] {
+                    let a = (kmh / 3.6_f64).powi(2) / r;
+                    if a > 0.8 * g {
+                        break;
+                    }
+                    let t =
+                        trike_dynamics::trim::steady_turn(&m, &turn(kmh, sign * r), last.as_ref())
+                            .unwrap_or_else(|e| panic!("{kmh} km/h on {} m: {e}", sign * r));
+                    let lean = t.roll_rad.abs();
+                    assert!(lean >= (a / g).atan(), "{kmh} km/h on {r} m: {lean}");
+                    let (fl, fr) = (t.wheels[0].fz_n, t.wheels[1].fz_n);
+                    assert!(
+                        (fl - fr).abs() < 0.1 * fl.max(fr),
+                        "{kmh} km/h on {r} m: {fl} {fr}"
+                    );
+                    rolls.push(t.roll_rad);
+                    last = Some(t);
+                    turns += 1;
+                }
+                sides.push(rolls);
+            }
+            // A left turn leans negative (docs/conventions.md); the right
+            // turn mirrors it.
+            for (l, rr) in sides[0].iter().zip(&sides[1]) {
+                assert!(
+                    *l < 0.0 && (l + rr).abs() < 1e-5 * l.abs() + 1e-7,
+                    "{r} m: {l} {rr}"
+                );
+            }
+        }
+        // 40 of the 45 grid turns are within 0.8 g, each side.
+        assert_eq!(turns, 2 * 40);
+    }
+
+    /// A steady turn with a wheel off the ground is no steady turn of a
+    /// three-wheeler: the reference trike's session-1–12 layout (short
+    /// arms on separate pivots, a shock that takes tilt) leans into 30 km/h
+    /// on 10 m until its inner front wheel unloads, and the limit says so
+    /// (`WheelLift`, naming `front_r` and a load under a tenth of its
+    /// straight-running 606 N) instead of reporting the turn balanced on
+    /// the other two wheels that the branch goes on to (session 12).
+    #[test]
+    #[ignore = "Newton on a trike: run in release"]
+    fn a_turn_that_unloads_a_wheel_ends_the_steady_turns() {
+        use trike_dynamics::trim::TurnLimit;
+        let (text, f) = reference_session12();
+        let m = model_of_text(&text, &f);
+        let (a, roll, why, e) = limit_of(&m, &turn(30.0, 10.0));
+        assert!((5.5..6.94).contains(&a), "{e}");
+        assert!(roll.abs().to_degrees() > 40.0, "{e}");
+        let Some(TurnLimit::WheelLift {
+            wheel,
+            load_n,
+            straight_load_n,
+        }) = why
+            .iter()
+            .find(|l| matches!(l, TurnLimit::WheelLift { .. }))
+        else {
+            panic!("no wheel lift: {e}")
+        };
+        assert_eq!(wheel, "front_r", "{e}");
+        assert!(*load_n < 0.1 * straight_load_n, "{e}");
+        assert!((595.0..615.0).contains(straight_load_n), "{e}");
+        assert!(e.contains("wheel `front_r` is lifting"), "{e}");
+    }
+
+    /// The reference trike's session-1–12 layout with its shock's eyes above the arms' pivots and
     /// its drop pin below the tie-rod balls (the copy of
     /// `short_arms_end_the_lean_and_the_error_names_the_linkage`) trims to
     /// about 30° of lean at 40 km/h on 16 m, and there the branch of steady

@@ -516,7 +516,8 @@ mod fuzz {
 
 /// `trike eigen` on both trikes, on their tires over the default 0–10 m/s:
 /// the weave speed is where the weave (an oscillation below 4 Hz) becomes
-/// stable, 4.66 m/s (research) and 4.23 m/s (reference) — not the 0.04 m/s
+/// stable, 4.66 m/s (research) and 4.53 m/s (reference, its front end
+/// rebuilt in session 13; 4.23 m/s before) — not the 0.04 m/s
 /// where the wheel-spin modes, slightly unstable at standstill, settle.
 /// No capsize crossing lies in the range, and the report says so; every
 /// mode name at a speed is unique. The research trike's front end since
@@ -526,7 +527,7 @@ mod fuzz {
 #[test]
 #[ignore = "release: two eigen analyses on tires over 101 speeds"]
 fn issue_18_weave_speed_of_both_trikes_and_the_range_note() {
-    for (name, weave) in [("research_2f1r", 4.6608), ("reference_2f1r", 4.2276)] {
+    for (name, weave) in [("research_2f1r", 4.6608), ("reference_2f1r", 4.5270)] {
         let (path, _) = shipped(name);
         let f = path.display().to_string();
         let (code, out, err) = crate::cli::run_args(&["eigen", &f, "--format", "json"]);
@@ -659,7 +660,9 @@ fn issue_18_errors_in_the_format_asked_for() {
     // A validation error of `eigen --format json`.
     let (path, text) = shipped("reference_2f1r");
     let v = text.replacen("mass_kg = 58.0", "mass_kg = 1e300", 1);
-    let line = text.find("mass_kg = 58.0").map(|i| 1 + text[..i].matches('\n').count());
+    let line = text
+        .find("mass_kg = 58.0")
+        .map(|i| 1 + text[..i].matches('\n').count());
     let copy = path.with_file_name(format!("i18_fmt_{}.toml", std::process::id()));
     std::fs::write(&copy, v).expect("write");
     let (code, _, err) =
@@ -668,7 +671,11 @@ fn issue_18_errors_in_the_format_asked_for() {
     assert_eq!(code, 1);
     let j: serde_json::Value = serde_json::from_str(err.trim()).expect("JSON");
     assert_eq!(j["errors"][0]["key"], "parts[1].mass_kg", "{j}");
-    assert_eq!(j["errors"][0]["line"].as_u64(), line.map(|l| l as u64), "{j}");
+    assert_eq!(
+        j["errors"][0]["line"].as_u64(),
+        line.map(|l| l as u64),
+        "{j}"
+    );
     assert_eq!(j["errors"][0]["col"], 11, "{j}");
 }
 
