@@ -470,6 +470,17 @@ type LinkagePose = (Pose, PoseInput, SolveCache, Option<PlanFactor>);
 
 /// Step counts of [`Model::walk_out`], tried in turn.
 const WALK_OUT_STEPS: [usize; 3] = [4, 16, 64];
+/// An internal coordinate further than this from design (rad, or m for a
+/// slide) makes [`Model::linkage_pose`] without a warm start walk out from
+/// the design pose at once: Newton from the design pose can land on
+/// another assembly of the same drivers there (session 13: the research
+/// trike's linearisation about a turn at 47° of arm rotation found a
+/// spurious ±38 800 1/s pair, and its steady turns stalled near 0.7 g).
+const WALK_OUT_FROM_RAD: f64 = 0.5;
+/// Largest rotation of a body in one step of the walk, rad: a step that
+/// turns a body further has jumped to another assembly, and the walk is
+/// refined (the drivers move at most about 0.4 rad per step).
+const WALK_OUT_JUMP_RAD: f64 = 0.6;
 
 /// Kinematics with the partial velocities `W_b` (6 × m) and `B` (n × m).
 #[derive(Debug, Clone)]
@@ -1113,9 +1124,11 @@ impl Model {
 
     /// The linkage pose at `q`: Newton (chord steps on `warm`'s factors)
     /// from `warm`'s pose moved to first order along its sensitivities, or
-    /// from the design pose when `None`. Returns the factors it ends with
-    /// and, with `factored`, the driven Jacobian's factor at the pose
-    /// ([`solve_factored`]).
+    /// from the design pose when `None` — walked out from it in steps
+    /// ([`Model::walk_out`]) when an internal coordinate is more than
+    /// [`WALK_OUT_FROM_RAD`] from design or Newton from the design pose
+    /// fails. Returns the factors it ends with and, with `factored`, the
+    /// driven Jacobian's factor at the pose ([`solve_factored`]).
     fn linkage_pose(
         &self,
         q: &DVector<f64>,
@@ -1146,10 +1159,15 @@ impl Model {
             }
             None => (self.design.clone(), SolveCache::default()),
         };
-        match self.solve_linkage(&mut cache, &inp, &start, factored) {
+        let far =
+            warm.is_none() && (0..self.n_internal).any(|k| q[6 + k].abs() > WALK_OUT_FROM_RAD);
+        if far {
+            return self.walk_out(q, factored).map_err(DynamicsError::Solve);
+        }
+        match self.solve_linkage(&mut cache, &inp, &start, factored, std::f64::consts::PI) {
             Ok((pose, factor)) => Ok((pose, inp, cache, factor)),
-            Err(e) if warm.is_none() && self.n_internal > 0 => {
-                self.walk_out(q, factored).ok_or(DynamicsError::Solve(e))
+            Err(_) if warm.is_none() && self.n_internal > 0 => {
+                self.walk_out(q, factored).map_err(DynamicsError::Solve)
             }
             Err(e) => Err(DynamicsError::Solve(e)),
         }
@@ -1177,18 +1195,21 @@ impl Model {
         PoseInput { drivers }
     }
 
-    /// One Newton solve of the linkage from `start`, factored or not.
+    /// One Newton solve of the linkage from `start`, factored or not; a
+    /// body turning more than `max_jump_rad` from `start` is another
+    /// assembly branch (an error).
     fn solve_linkage(
         &self,
         cache: &mut SolveCache,
         inp: &PoseInput,
         start: &Pose,
         factored: bool,
+        max_jump_rad: f64,
     ) -> Result<(Pose, Option<PlanFactor>), trike_kinematics::solve::SolveError> {
         let params = SolverParams {
             tolerance: 1e-13,
             max_iterations: 60,
-            max_branch_jump_rad: std::f64::consts::PI,
+            max_branch_jump_rad: max_jump_rad,
             singular_ratio: 1e-12,
         };
         let (l, plan, label) = (&self.linkage, &self.plan, "dynamics");
@@ -1206,26 +1227,49 @@ impl Model {
     /// The linkage pose at `q` reached from the design pose in steps: the
     /// internal coordinates move from design to `q` in [`WALK_OUT_STEPS`]
     /// equal steps (each solve starting from the last pose), and in four
-    /// times as many when a step fails. A pose far from design that
+    /// times as many when a step fails or turns a body more than
+    /// [`WALK_OUT_JUMP_RAD`]. A pose far from design that
     /// Newton does not reach in one solve is found on the branch of poses
     /// that joins it to the design — the branch the vehicle moves along —
-    /// rather than on another assembly of the same drivers. `None` when
-    /// every subdivision fails (the linkage does not assemble there).
-    fn walk_out(&self, q: &DVector<f64>, factored: bool) -> Option<LinkagePose> {
+    /// rather than on another assembly of the same drivers. The last
+    /// failure when every subdivision fails (the linkage does not
+    /// assemble there).
+    fn walk_out(
+        &self,
+        q: &DVector<f64>,
+        factored: bool,
+    ) -> Result<LinkagePose, trike_kinematics::solve::SolveError> {
+        let mut failure = None;
         'refine: for steps in WALK_OUT_STEPS {
             let mut pose = self.design.clone();
             let mut cache = SolveCache::default();
             for i in 1..=steps {
                 let inp = self.pose_input(q, i as f64 / steps as f64);
                 let last = i == steps;
-                match self.solve_linkage(&mut cache, &inp, &pose, factored && last) {
-                    Ok((p, factor)) if last => return Some((p, inp, cache, factor)),
+                match self.solve_linkage(
+                    &mut cache,
+                    &inp,
+                    &pose,
+                    factored && last,
+                    WALK_OUT_JUMP_RAD,
+                ) {
+                    Ok((p, factor)) if last => return Ok((p, inp, cache, factor)),
                     Ok((p, _)) => pose = p,
-                    Err(_) => continue 'refine,
+                    Err(e) => {
+                        failure = Some(e);
+                        continue 'refine;
+                    }
                 }
             }
         }
-        None
+        Err(
+            failure.unwrap_or_else(|| trike_kinematics::solve::SolveError::NotConverged {
+                pose: "dynamics".into(),
+                iterations: 0,
+                residual: f64::NAN,
+                worst: "the walk from the design pose".into(),
+            }),
+        )
     }
 
     /// Velocity-level kinematics at `q` (linkage solved from the design

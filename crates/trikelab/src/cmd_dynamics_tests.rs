@@ -518,49 +518,54 @@ mod trim_research_tests {
     }
 
     /// A turn beyond the vehicle's limit is a typed error that says where
-    /// the steady turns end and why (the research co-link on its stop),
-    /// the same for a left and a right turn. The continuation subdivides
-    /// its steps, so it gets to the limit.
+    /// the steady turns end and why, the same for a left and a right turn.
+    /// The research trike at 50 km/h on 10 m asks 19.3 m/s²; since session
+    /// 13 its turns go on past 1.2 g and end near 12.7 m/s² and 54° of
+    /// lean with the co-link on its stop and the outer front tire
+    /// saturated (docs/tires.md). Turning right gives the mirror image:
+    /// the co-link on its other stop, the other front tire, the same
+    /// acceleration and roll to 1 % (measured: 12.733 and 12.748 m/s², each
+    /// side's branch walk stalling at its own last point, not at a sharp
+    /// feature).
     #[test]
     #[ignore = "Newton on both trikes: run in release"]
     fn a_turn_beyond_the_limit_says_where_and_why() {
+        use trike_dynamics::trim::TurnLimit;
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/vehicles");
-        let model = |f: &str| {
-            let v = crate::spec::load(&dir.join(f)).unwrap();
-            crate::dynamics::model_with_elements(&v).unwrap().0
+        let v = crate::spec::load(&dir.join("research_2f1r.toml")).unwrap();
+        let m = crate::dynamics::model_with_elements(&v).unwrap().0;
+        let g = m.gravity();
+        let side = |r: f64, outer: &str| {
+            let (a, roll, why, e) = limit_of(&m, &turn(50.0, r));
+            assert!(a > 1.2 * g && a < 19.29, "{e}");
+            assert!((45.0..65.0).contains(&roll.abs().to_degrees()), "{e}");
+            assert!(
+                why.iter().any(|l| matches!(l,
+                    TurnLimit::JointStop { joint, value, slide: false, .. }
+                        if joint == "colink_pivot" && value.signum() == -r.signum())),
+                "{e}"
+            );
+            assert!(
+                why.iter().any(|l| matches!(l,
+                    TurnLimit::TireSaturated { wheel, .. } if wheel == outer)),
+                "{e}"
+            );
+            assert!(e.contains("`colink_pivot` is on its motion limit"), "{e}");
+            (a, roll)
         };
-        let m = model("research_2f1r.toml");
-        // 30 km/h on 10 m asks 6.94 m/s²; the turns end near 6.3 m/s² with
-        // the co-link on its stop (docs/vehicles.md).
-        let (a, _, why, e) = limit_of(&m, &turn(30.0, 10.0));
-        assert!((5.5..6.9).contains(&a), "{e}");
+        let (a, roll) = side(10.0, "front_l");
+        let (a2, roll2) = side(-10.0, "front_r");
+        assert!((a - a2).abs() < 1e-2 * a, "{a} vs {a2}");
         assert!(
-            why.iter().any(|l| matches!(l,
-                trike_dynamics::trim::TurnLimit::JointStop { joint, slide: false, .. }
-                    if joint == "colink_pivot")),
-            "{e}"
+            (roll + roll2).abs() < 1e-2 * roll.abs(),
+            "{roll} vs {roll2}"
         );
-        assert!(e.contains("`colink_pivot` is on its motion limit"), "{e}");
-        // The same turn to the right: the co-link on its other stop, near
-        // the same acceleration. Not to round-off: the turns end where the
-        // branch walk's Newton stalls a little past the stop (6.0–6.6 m/s²
-        // over the target radii tried, docs/vehicles.md), not at a sharp
-        // feature as the kinked stop of the session-1–11 layout was.
-        let (a2, _, why2, e2) = limit_of(&m, &turn(30.0, -10.0));
-        assert!((5.5..6.9).contains(&a2), "{e2}");
-        assert!(
-            why2.iter().any(|l| matches!(l,
-                trike_dynamics::trim::TurnLimit::JointStop { joint, value, .. }
-                    if joint == "colink_pivot" && *value > 0.0)),
-            "{e2}"
-        );
-        assert!((a - a2).abs() < 0.1 * a, "{a} vs {a2}");
     }
 
     /// The trim report carries the limit as data (`trike trim --format
-    /// json`'s `limit`): the research trike's curve on 20 m keeps the trims
-    /// at 10–40 km/h, stops at 50 km/h (9.65 m/s²: its turns end near
-    /// 6.2 m/s² and 36° of roll) and names the co-link's stop in degrees,
+    /// json`'s `limit`): the research trike's curve on 10 m keeps the trims
+    /// at 10–40 km/h, stops at 50 km/h (19.3 m/s²: its turns end near
+    /// 12.7 m/s² and 54° of roll) and names the co-link's stop in degrees,
     /// with the roll signed as the rows' (a left turn leans negative,
     /// docs/conventions.md); the reference trike's curve on 20 m has no
     /// limit (`null`), and on 10 m it ends in a fold.
@@ -583,19 +588,22 @@ mod trim_research_tests {
         };
         let r = curve(
             "research_2f1r.toml",
-            20.0,
+            10.0,
             vec![10.0, 20.0, 30.0, 40.0, 50.0],
         );
         assert_eq!(r.trims.len(), 4);
         let l = r.limit.as_ref().unwrap();
         assert_eq!(l.speed_kmh, 50.0);
-        assert_eq!(l.radius_m, 20.0);
-        assert!((5.8..7.0).contains(&l.reached_lateral_accel_mps2), "{l:?}");
-        assert!(l.reached_roll_deg < -30.0, "{l:?}");
+        assert_eq!(l.radius_m, 10.0);
+        assert!(
+            (12.35..13.5).contains(&l.reached_lateral_accel_mps2),
+            "{l:?}"
+        );
+        assert!(l.reached_roll_deg < -45.0, "{l:?}");
         assert!(
             l.reasons.iter().any(|x| matches!(x,
                 TurnLimitReason::JointStop { joint, value, limit, unit: "deg" }
-                    if joint == "colink_pivot" && (*limit + 5.0).abs() < 1e-9 && *value < -4.99 && *value > -6.0)),
+                    if joint == "colink_pivot" && (*limit + 5.0).abs() < 1e-9 && *value < -5.0 && *value > -8.0)),
             "{l:?}"
         );
         assert!(r.failed.as_deref().unwrap().contains("`colink_pivot`"));
@@ -639,19 +647,29 @@ mod trim_research_tests {
 
     /// Issue 15: "make trims succeed for both trikes at every speed of
     /// 10–50 km/h and radius of 10–100 m whose lateral acceleration is at
-    /// most 0.8 g". The reference trike, its front end a parallelogram
-    /// spanning the track since session 13, trims every such turn of the
-    /// grid as steady-circle curves (each speed from the last), turning
-    /// left and right. Each leans at least as far as a point mass would
+    /// most 0.8 g". Both trikes, their front ends parallelograms spanning
+    /// the track (research since session 12, reference since session 13),
+    /// trim every such turn of the grid as steady-circle curves (each speed
+    /// from the last), turning left and right; the research trike's
+    /// co-link rests on its stop in all but the gentlest. Each leans at least as far as a point mass would
     /// (`atan(a/g)`: the wheels' crowns and gyroscopic moments ask for
     /// more, docs/tires.md), the two front wheels share their load to 10 %
     /// (the shock takes no tilt, so no load moves across the track), and a
     /// right turn mirrors the left to 1e-5 of its roll (Newton's tolerance).
     #[test]
-    #[ignore = "Newton on a trike: run in release"]
-    fn the_reference_trike_trims_every_turn_to_0_8_g() {
+    #[ignore = "Newton on both trikes: run in release"]
+    fn both_trikes_trim_every_turn_to_0_8_g() {
+        for file in ["reference_2f1r.toml", "research_2f1r.toml"] {
+            every_turn_to_0_8_g_trims(file);
+        }
+    }
+
+    /// The grid of [`both_trikes_trim_every_turn_to_0_8_g`] on one shipped
+    /// vehicle file.
+    fn every_turn_to_0_8_g_trims(file: &str) {
         let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("configs/vehicles/reference_2f1r.toml");
+            .join("configs/vehicles")
+            .join(file);
         let v = crate::spec::load(&f).unwrap();
         let m = crate::dynamics::model_with_elements(&v).unwrap().0;
         let g = m.gravity();
@@ -668,13 +686,18 @@ mod trim_research_tests {
                     }
                     let t =
                         trike_dynamics::trim::steady_turn(&m, &turn(kmh, sign * r), last.as_ref())
-                            .unwrap_or_else(|e| panic!("{kmh} km/h on {} m: {e}", sign * r));
+                            .unwrap_or_else(|e| {
+                                panic!("{file}: {kmh} km/h on {} m: {e}", sign * r)
+                            });
                     let lean = t.roll_rad.abs();
-                    assert!(lean >= (a / g).atan(), "{kmh} km/h on {r} m: {lean}");
+                    assert!(
+                        lean >= (a / g).atan(),
+                        "{file}: {kmh} km/h on {r} m: {lean}"
+                    );
                     let (fl, fr) = (t.wheels[0].fz_n, t.wheels[1].fz_n);
                     assert!(
                         (fl - fr).abs() < 0.1 * fl.max(fr),
-                        "{kmh} km/h on {r} m: {fl} {fr}"
+                        "{file}: {kmh} km/h on {r} m: {fl} {fr}"
                     );
                     rolls.push(t.roll_rad);
                     last = Some(t);
@@ -687,12 +710,12 @@ mod trim_research_tests {
             for (l, rr) in sides[0].iter().zip(&sides[1]) {
                 assert!(
                     *l < 0.0 && (l + rr).abs() < 1e-5 * l.abs() + 1e-7,
-                    "{r} m: {l} {rr}"
+                    "{file}: {r} m: {l} {rr}"
                 );
             }
         }
         // 40 of the 45 grid turns are within 0.8 g, each side.
-        assert_eq!(turns, 2 * 40);
+        assert_eq!(turns, 2 * 40, "{file}");
     }
 
     /// A steady turn with a wheel off the ground is no steady turn of a
