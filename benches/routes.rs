@@ -1,5 +1,6 @@
 //! Route benches (issue 15): the rider's gain schedule of the research
-//! trike at five speeds (10–50 km/h), and one ISO 3888-1 lane change at
+//! trike at five speeds (10–50 km/h), upright and with the turn levels of
+//! a 20 m circle, and one ISO 3888-1 lane change at
 //! 30 km/h on tires with the rider and the speed hold (18 s simulated,
 //! DOPRI5 at the routes' default tolerance 1e-5). In-process baseline: the
 //! linearisation on tires at one speed that each grid point of the
@@ -55,6 +56,30 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    if full {
+        // With turn levels for a 20 m circle (docs/routes.md): at each
+        // speed the trims every 2.5 m/s² up to V²/R and a design about
+        // each (20 in all at 10–50 km/h). Full runs only: the trims are
+        // slow in a debug build.
+        g.bench_function("rider_schedule_5_speeds_with_turns_r20", |b| {
+            b.iter(|| {
+                black_box(
+                    trike_dynamics::rider::Schedule::with_turns(
+                        &v.model,
+                        &v.q_ref,
+                        &v.steer_joint,
+                        &v.drive_wheel,
+                        &speeds,
+                        1.0 / 20.0,
+                        &RiderWeights::default(),
+                    )
+                    .unwrap()
+                    .turns
+                    .len(),
+                )
+            })
+        });
+    }
     let schedule = v.schedule(&[30.0 / 3.6], &RiderWeights::default()).unwrap();
     let route = if full {
         Route::lane_change(0.6, 3.5).unwrap()

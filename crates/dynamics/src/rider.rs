@@ -25,6 +25,18 @@
 //! value for good. Gains are computed on a speed grid and interpolated
 //! linearly in the measured forward speed.
 //!
+//! ## Turns
+//! Gains designed about upright running do not hold circles much beyond
+//! 0.4 g: about a 37° lean their closed loop is unstable.
+//! [`Schedule::with_turns`] also designs gains about steady turns
+//! ([`crate::trim::steady_turn`], [`crate::linear::state_space_about_trim`])
+//! at lateral accelerations up to the path's, and each such point's law
+//! is taken about its trim: `w = −K (z − z_ref) − Σ k_i (κ_i − κ_ref)`,
+//! `z_ref` holding the trim's state, steering torque and heading offset.
+//! The rider blends the points around the curvature under the vehicle as
+//! it blends grid speeds; without turn levels the law is the upright one,
+//! unchanged.
+//!
 //! Continuous rather than discrete time, because the rider acts inside
 //! the equations of motion ([`crate::control::Controller`]) integrated
 //! with error control: a sampled controller would put a discontinuity at
@@ -32,8 +44,8 @@
 //! time goes to zero.
 //!
 //! ## Invariants
-//! * The gains come from the model alone (its linearisation and the
-//!   weights); no vehicle-specific number is typed in.
+//! * The gains come from the model alone (its linearisation, its steady
+//!   turns and the weights); no vehicle-specific number is typed in.
 //! * The closed loop of the linear model is checked stable at every grid
 //!   speed (an error otherwise), and its eigenvalues are kept
 //!   ([`GainPoint::closed_loop`]).
@@ -52,9 +64,10 @@
 
 use crate::DynamicsError;
 use crate::control::{Actuation, Controller};
-use crate::linear::{StateSpace, eigenvalues, state_space};
+use crate::linear::{StateSpace, eigenvalues, state_space, state_space_about_trim};
 use crate::model::{Coord, Load, Model};
 use crate::path::{Path, Projection};
+use crate::trim::{Trim, TurnSpec, steady_turn};
 use nalgebra::{DMatrix, DVector};
 
 /// Relative size below which the preview gains count as decayed.
@@ -124,10 +137,29 @@ pub struct GainPoint {
     /// Eigenvalues of the closed loop `A_z − B K` (all with negative real
     /// parts).
     pub closed_loop: Vec<nalgebra::Complex<f64>>,
-    /// Reference speeds per unit forward speed (straight running).
+    /// Reference speeds per unit forward speed (straight running, or the
+    /// steady turn the point is designed about).
     u_per_v: DVector<f64>,
     /// Reference lagged slips.
     aux_ref: DVector<f64>,
+    /// The reference values of the plant's coordinates
+    /// ([`Schedule::coords`]): the static equilibrium, or the trim's.
+    coords_ref: DVector<f64>,
+    /// The reference steering torque, N·m (0 in straight running).
+    tau_ref: f64,
+    /// The reference path curvature, 1/m (0 in straight running).
+    kappa_ref: f64,
+    /// The reference heading error, rad: `−v_y/V` of the steady turn, so
+    /// that the reference point's velocity is along the path.
+    epsi_ref: f64,
+}
+
+impl GainPoint {
+    /// The lateral acceleration of the point's reference, `V² κ`, m/s²
+    /// (positive turning left).
+    pub fn lateral_accel_mps2(&self) -> f64 {
+        self.speed_mps * self.speed_mps * self.kappa_ref
+    }
 }
 
 /// A speed schedule of gains for one vehicle.
@@ -137,8 +169,14 @@ pub struct Schedule {
     pub coords: Vec<usize>,
     /// The reference (static equilibrium) coordinates.
     pub q_ref: DVector<f64>,
-    /// Gains at each grid speed, speeds increasing.
+    /// Gains at each grid speed, speeds increasing, designed about
+    /// straight running.
     pub points: Vec<GainPoint>,
+    /// Per grid speed, gains designed about steady turns
+    /// ([`Schedule::with_turns`]), lateral accelerations increasing
+    /// (left turns positive); empty when the gains are scheduled on speed
+    /// alone.
+    pub turns: Vec<Vec<GainPoint>>,
     /// The steering joint.
     pub steer_joint: String,
     /// The weights used.
@@ -394,8 +432,36 @@ pub fn design(ss: &StateSpace, w: &RiderWeights) -> Result<GainPoint, DynamicsEr
         closed_loop,
         u_per_v: u_ref / v,
         aux_ref: ss.aux_ref.clone(),
+        coords_ref: DVector::zeros(0),
+        tau_ref: 0.0,
+        kappa_ref: 0.0,
+        epsi_ref: 0.0,
     })
 }
+
+/// [`design`] about the steady turn `trim` (its state space
+/// [`crate::linear::state_space_about_trim`]): the point's reference is
+/// the turn's coordinates, speeds, slips, steering torque, curvature and
+/// heading offset.
+fn design_about_trim(
+    model: &Model,
+    trim: &Trim,
+    spec: &TurnSpec,
+    w: &RiderWeights,
+) -> Result<GainPoint, DynamicsError> {
+    let ss = state_space_about_trim(model, trim, spec)?;
+    let mut g = design(&ss, w)?;
+    g.coords_ref = DVector::from_iterator(ss.coords.len(), ss.coords.iter().map(|&c| trim.q[c]));
+    g.tau_ref = trim.steer_torque_nm;
+    g.kappa_ref = 1.0 / spec.radius_m;
+    g.epsi_ref = -trim.u[Coord::Y as usize] / spec.speed_mps;
+    Ok(g)
+}
+
+/// Spacing of the lateral accelerations at which [`Schedule::with_turns`]
+/// designs gains about steady turns, m/s² (at least; the levels divide
+/// the largest one asked for evenly).
+pub const TURN_LEVEL_STEP_MPS2: f64 = 2.5;
 
 impl Schedule {
     /// Gains of `model` on tires at each of `speeds_mps` (any order;
@@ -421,15 +487,104 @@ impl Schedule {
         for v in speeds {
             let ss = state_space(model, q_ref, v, Some(steer_joint))?;
             coords = ss.coords.clone();
-            points.push(design(&ss, weights)?);
+            let mut g = design(&ss, weights)?;
+            g.coords_ref = DVector::from_iterator(coords.len(), coords.iter().map(|&c| q_ref[c]));
+            points.push(g);
         }
         Ok(Schedule {
             coords,
             q_ref: q_ref.clone(),
+            turns: vec![Vec::new(); points.len()],
             points,
             steer_joint: steer_joint.to_string(),
             weights: *weights,
         })
+    }
+
+    /// [`Schedule::new`] with gains also designed about steady turns, for
+    /// paths that turn harder than an upright design can follow: at each
+    /// grid speed `V`, about the trims ([`crate::trim::steady_turn`],
+    /// the speed held by `drive_wheel`) of lateral accelerations
+    /// `±a_max l/n`, `l = 1…n`, `n = ⌊a_max/`[`TURN_LEVEL_STEP_MPS2`]`⌋`,
+    /// with `a_max = V² kappa_max` (none below one step: the upright
+    /// design follows turns of 4 m/s², docs/routes.md). The rider then interpolates its gains
+    /// and their references (the trim's state, torque and heading offset)
+    /// in the lateral acceleration `V² κ` of the path under the vehicle as
+    /// well as in speed. A level whose steady turn does not exist ends that
+    /// side's levels (the schedule holds the last one beyond it); each
+    /// point's closed loop is checked stable.
+    pub fn with_turns(
+        model: &Model,
+        q_ref: &DVector<f64>,
+        steer_joint: &str,
+        drive_wheel: &str,
+        speeds_mps: &[f64],
+        kappa_max: f64,
+        weights: &RiderWeights,
+    ) -> Result<Schedule, DynamicsError> {
+        let mut sch = Schedule::new(model, q_ref, steer_joint, speeds_mps, weights)?;
+        if !(kappa_max.is_finite() && kappa_max >= 0.0) {
+            return Err(invalid(format!(
+                "rider schedule: the largest curvature {kappa_max} 1/m must be finite and not negative"
+            )));
+        }
+        for (i, p) in sch.points.iter().enumerate() {
+            let v = p.speed_mps;
+            let a_max = v * v * kappa_max;
+            let n = (a_max / TURN_LEVEL_STEP_MPS2).floor() as usize;
+            let mut levels = Vec::with_capacity(2 * n);
+            for sign in [1.0, -1.0] {
+                let mut guess: Option<Trim> = None;
+                for l in 1..=n {
+                    let a = sign * a_max * l as f64 / n as f64;
+                    let spec = TurnSpec {
+                        speed_mps: v,
+                        radius_m: v * v / a,
+                        steer_joint: steer_joint.to_string(),
+                        drive_wheel: drive_wheel.to_string(),
+                    };
+                    let Ok(trim) = steady_turn(model, &spec, guess.as_ref()) else {
+                        break;
+                    };
+                    levels.push(design_about_trim(model, &trim, &spec, weights)?);
+                    guess = Some(trim);
+                }
+            }
+            levels.sort_by(|a, b| a.kappa_ref.total_cmp(&b.kappa_ref));
+            sch.turns[i] = levels;
+        }
+        Ok(sch)
+    }
+
+    /// The gain points at grid speed `i` around the path curvature
+    /// `kappa` and their weights: two neighbours among the straight point
+    /// and the turn levels (the outermost level beyond them), or the
+    /// straight point alone.
+    fn around(&self, i: usize, kappa: f64) -> [(&GainPoint, f64); 2] {
+        let straight = &self.points[i];
+        let levels = self.turns.get(i).map_or(&[][..], |t| t.as_slice());
+        if levels.is_empty() {
+            return [(straight, 1.0), (straight, 0.0)];
+        }
+        // The points in curvature order, the straight one among them.
+        let mut all: Vec<&GainPoint> = levels.iter().filter(|g| g.kappa_ref < 0.0).collect();
+        all.push(straight);
+        all.extend(levels.iter().filter(|g| g.kappa_ref > 0.0));
+        let first = all[0];
+        let last = all[all.len() - 1];
+        if kappa <= first.kappa_ref {
+            return [(first, 1.0), (first, 0.0)];
+        }
+        if kappa >= last.kappa_ref {
+            return [(last, 1.0), (last, 0.0)];
+        }
+        let j = all
+            .iter()
+            .position(|g| g.kappa_ref > kappa)
+            .unwrap_or(all.len() - 1);
+        let (a, b) = (all[j - 1], all[j]);
+        let wb = (kappa - a.kappa_ref) / (b.kappa_ref - a.kappa_ref);
+        [(a, 1.0 - wb), (b, wb)]
     }
 
     /// The grid points around `v` and the weight of the upper one.
@@ -546,9 +701,24 @@ impl Controller for PreviewRider {
         let ta = if body.lag { x[x.len() - 1] } else { 0.0 };
         let v = u[Coord::X as usize];
         let (ia, ib, wb) = sch.bracket(v);
-        let (ga, gb) = (&sch.points[ia], &sch.points[ib]);
         let err = self.errors(q, x);
         let (ey, epsi) = (err.projection.lateral_m, err.heading_rad);
+        let kappa = err.projection.point.curvature;
+        // The gain points blended: the two grid speeds around `v`, and at
+        // each the two points around the curvature under the vehicle
+        // (the straight point alone without turn levels).
+        let mut blend: Vec<(&GainPoint, f64)> = Vec::with_capacity(4);
+        for (i, wi) in [(ia, 1.0 - wb), (ib, wb)] {
+            if wi == 0.0 {
+                continue;
+            }
+            for (g, wk) in sch.around(i, kappa) {
+                if wk != 0.0 {
+                    blend.push((g, wi * wk));
+                }
+            }
+        }
+        let ga = blend.first().map_or(&sch.points[ia], |b| b.0);
         let n = ga.k.len() - Ext::new(0, &sch.weights).len();
         let e = Ext::new(n, &sch.weights);
         let nc = sch.coords.len();
@@ -562,9 +732,8 @@ impl Controller for PreviewRider {
         // The previewed mean curvatures, shared by both grid points.
         let s0 = err.projection.point.s_m;
         let ds = v.max(0.0) * PREVIEW_STEP_S;
-        let n_preview = [(ga, 1.0 - wb), (gb, wb)]
+        let n_preview = blend
             .iter()
-            .filter(|(_, wt)| *wt != 0.0)
             .map(|(g, _)| g.preview.len())
             .max()
             .unwrap_or(0);
@@ -572,13 +741,13 @@ impl Controller for PreviewRider {
         self.path.mean_curvatures(s0, ds, n_preview, &mut kbar);
         // w = −K z, with z = [q_c − q_ref, u' − u_ref', aux − aux_ref, e_y, e_ψ, ι, τ].
         let mut w = 0.0;
-        for (g, wt) in [(ga, 1.0 - wb), (gb, wb)] {
-            if wt == 0.0 {
-                continue;
-            }
+        for &(g, wt) in &blend {
             let mut acc = 0.0;
             for (k, &c) in sch.coords.iter().enumerate() {
-                acc += g.k[k] * (q[c] - sch.q_ref[c]);
+                // A point made by `design` alone has no reference of its
+                // own: the schedule's static equilibrium.
+                let r = g.coords_ref.get(k).copied().unwrap_or(sch.q_ref[c]);
+                acc += g.k[k] * (q[c] - r);
             }
             for j in 1..nu {
                 acc += g.k[nc + j - 1] * (u[j] - v * g.u_per_v[j]);
@@ -586,7 +755,10 @@ impl Controller for PreviewRider {
             for j in 0..aux.len() {
                 acc += g.k[nc + nu - 1 + j] * (aux[j] - g.aux_ref[j]);
             }
-            acc += g.k[n] * ey + g.k[n + 1] * epsi + g.k[n + 2] * iota + g.k[n + 3] * tau;
+            acc += g.k[n] * ey
+                + g.k[n + 1] * (epsi - g.epsi_ref)
+                + g.k[n + 2] * iota
+                + g.k[n + 3] * (tau - g.tau_ref);
             if e.delay {
                 acc += g.k[e.xi()] * xi;
             }
@@ -594,11 +766,10 @@ impl Controller for PreviewRider {
                 acc += g.k[e.ta()] * ta;
             }
             for (kp, k) in g.preview.iter().zip(&kbar) {
-                acc += kp * k;
+                acc += kp * (k - g.kappa_ref);
             }
             w -= wt * acc;
         }
-        let kappa = err.projection.point.curvature;
         let vy = u[Coord::Y as usize];
         let denom = (1.0 - kappa * ey).max(0.1);
         let s_rate = (v * epsi.cos() - vy * epsi.sin()) / denom;
@@ -675,6 +846,53 @@ mod tests {
         )
         .unwrap();
         assert!((p[(0, 0)] - (a + (a * a + q).sqrt())).abs() < 1e-12);
+    }
+
+    /// A gain point of the given reference curvature (gains irrelevant).
+    fn point(kappa: f64) -> GainPoint {
+        GainPoint {
+            speed_mps: 10.0,
+            k: DVector::zeros(4),
+            preview: Vec::new(),
+            preview_s: 0.0,
+            closed_loop: Vec::new(),
+            u_per_v: DVector::zeros(0),
+            aux_ref: DVector::zeros(0),
+            coords_ref: DVector::zeros(0),
+            tau_ref: 0.0,
+            kappa_ref: kappa,
+            epsi_ref: 0.0,
+        }
+    }
+
+    /// The turn levels are bracketed like the speed grid: the two
+    /// neighbours of the curvature with weights summing to one and
+    /// reproducing it linearly, the outermost level held beyond the ends,
+    /// and the straight point alone when there are no levels.
+    #[test]
+    fn the_curvature_under_the_vehicle_picks_two_neighbouring_levels() {
+        let mut sch = Schedule {
+            coords: Vec::new(),
+            q_ref: DVector::zeros(0),
+            points: vec![point(0.0)],
+            turns: vec![Vec::new()],
+            steer_joint: "steer".into(),
+            weights: RiderWeights::default(),
+        };
+        let [(a, wa), (_, wb)] = sch.around(0, 0.03);
+        assert_eq!((a.kappa_ref, wa, wb), (0.0, 1.0, 0.0));
+        sch.turns[0] = vec![point(-0.04), point(-0.02), point(0.02), point(0.04)];
+        for kappa in [-0.035, -0.02, -0.01, 0.0, 0.005, 0.03] {
+            let [(a, wa), (b, wb)] = sch.around(0, kappa);
+            assert!((wa + wb - 1.0).abs() < 1e-15);
+            assert!(a.kappa_ref <= kappa && kappa <= b.kappa_ref, "{kappa}");
+            assert!((wa * a.kappa_ref + wb * b.kappa_ref - kappa).abs() < 1e-15);
+            assert!(b.kappa_ref - a.kappa_ref <= 0.02 + 1e-15);
+        }
+        let [(a, wa), (_, wb)] = sch.around(0, 0.07);
+        assert_eq!((a.kappa_ref, wa, wb), (0.04, 1.0, 0.0));
+        let [(a, wa), (_, wb)] = sch.around(0, -0.07);
+        assert_eq!((a.kappa_ref, wa, wb), (-0.04, 1.0, 0.0));
     }
 
     #[test]

@@ -103,6 +103,10 @@ pub struct RiderFile {
     pub neuromuscular_lag_s: Option<f64>,
     /// Reaction delay of the command, s (0: none).
     pub reaction_delay_s: Option<f64>,
+    /// Gains designed about steady turns as well as straight running,
+    /// interpolated in the path's lateral acceleration (default: on for a
+    /// steady circle, off otherwise).
+    pub turn_schedule: Option<bool>,
 }
 
 /// `[integration]`.
@@ -129,6 +133,10 @@ pub struct RouteSetup {
     pub speeds_mps: Vec<f64>,
     /// Rider weights.
     pub weights: RiderWeights,
+    /// The largest path curvature the rider's gains are also designed
+    /// for, about steady turns (`[rider] turn_schedule`), 1/m; `None`:
+    /// gains about straight running only.
+    pub turn_kappa_max: Option<f64>,
     /// Integration options.
     pub simulation: Simulation,
 }
@@ -280,6 +288,14 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
             }
         }
     }
+    // Turn levels for a steady circle by default: its purpose is the
+    // steady state, which a tight circle puts far from upright running.
+    let turn_schedule = rf
+        .rider
+        .as_ref()
+        .and_then(|r| r.turn_schedule)
+        .unwrap_or(matches!(route.kind, RouteKind::SteadyCircle { .. }));
+    let turn_kappa_max = turn_schedule.then(|| largest_curvature(&route));
     let (mut rtol, mut dt) = (DEFAULT_RTOL, 0.01);
     if let Some(i) = &rf.integration {
         if let Some(r) = i.rtol {
@@ -295,6 +311,7 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
         route,
         speeds_mps,
         weights,
+        turn_kappa_max,
         simulation: Simulation {
             integrator: Integrator::Dopri5 {
                 rtol,
@@ -381,7 +398,7 @@ impl RouteVehicle {
         })
     }
 
-    /// The rider's gain schedule at `speeds_mps`.
+    /// The rider's gain schedule at `speeds_mps`, about straight running.
     pub fn schedule(&self, speeds_mps: &[f64], weights: &RiderWeights) -> Result<Schedule, String> {
         Schedule::new(
             &self.model,
@@ -391,6 +408,26 @@ impl RouteVehicle {
             weights,
         )
         .map_err(|e| format!("{}: rider design: {e}", self.name))
+    }
+
+    /// The rider's gain schedule for `setup` at `speeds_mps`: about
+    /// straight running, and about steady turns up to the route's largest
+    /// curvature when `setup.turn_kappa_max` asks for it
+    /// ([`Schedule::with_turns`]).
+    pub fn schedule_for(&self, setup: &RouteSetup, speeds_mps: &[f64]) -> Result<Schedule, String> {
+        match setup.turn_kappa_max {
+            None => self.schedule(speeds_mps, &setup.weights),
+            Some(kappa) => Schedule::with_turns(
+                &self.model,
+                &self.q_ref,
+                &self.steer_joint,
+                &self.drive_wheel,
+                speeds_mps,
+                kappa,
+                &setup.weights,
+            )
+            .map_err(|e| format!("{}: rider design: {e}", self.name)),
+        }
     }
 }
 
@@ -577,7 +614,7 @@ pub fn drive_groups(
         return groups
             .iter()
             .map(|g| {
-                let sch = g.vehicle.schedule(g.speeds_mps, &g.setup.weights)?;
+                let sch = g.vehicle.schedule_for(g.setup, g.speeds_mps)?;
                 Ok(g.speeds_mps
                     .iter()
                     .map(|&v| run_one(g.vehicle, g.setup, &sch, v))
@@ -588,7 +625,7 @@ pub fn drive_groups(
     let work = || {
         let schedules: Vec<Result<Schedule, String>> = groups
             .par_iter()
-            .map(|g| g.vehicle.schedule(g.speeds_mps, &g.setup.weights))
+            .map(|g| g.vehicle.schedule_for(g.setup, g.speeds_mps))
             .collect();
         let mut jobs: Vec<(usize, usize)> = groups
             .iter()
@@ -680,6 +717,23 @@ pub fn kind_label(route: &Route) -> &'static str {
         RouteKind::ObstacleAvoidance => "obstacle avoidance (ISO 3888-2)",
         RouteKind::Custom => "custom",
     }
+}
+
+/// The largest path curvature of `route` over its run, 1/m: the circle's
+/// for a steady circle, otherwise the largest `|κ|` at 0.25 m spacing.
+fn largest_curvature(route: &Route) -> f64 {
+    if let RouteKind::SteadyCircle { radius_m, .. } = route.kind {
+        return 1.0 / radius_m.abs();
+    }
+    let n = (route.end_m / 0.25).ceil() as usize;
+    (0..=n)
+        .map(|k| {
+            route
+                .path
+                .curvature_at((k as f64 * 0.25).min(route.end_m))
+                .abs()
+        })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
@@ -840,6 +894,108 @@ mod tests {
         for (f, t, tt, phi, pt) in rows {
             assert!((t - tt).abs() <= 1e-3 * tt.abs(), "{f}: {t} vs {tt}");
             assert!((phi - pt).abs() <= 1e-3 * pt.abs(), "{f}: {phi} vs {pt}");
+        }
+    }
+
+    /// A tight steady circle, R = 20 m (`configs/routes/tight/`), at
+    /// 40 and 50 km/h (6.2 and 9.6 m/s², 36° and 49° of lean): the rider
+    /// with gains designed about steady turns as well (`turn_schedule`,
+    /// on for a steady circle) holds the circle, every gate passed, and
+    /// settles on the trim of the same speed and radius: steering torque
+    /// and roll within 1 %. Its schedule has turn levels at most 2.5 m/s²
+    /// apart up to `V²/R` on either side, each closed loop stable. (With
+    /// gains about upright running only, both trikes lose these circles,
+    /// docs/routes.md.) The right-hand circle mirrors the left (steady
+    /// values to 1e-3: error-controlled runs of the two take different
+    /// steps).
+    #[test]
+    #[ignore = "release: route runs on a tight circle"]
+    fn a_tight_circle_by_the_turn_scheduled_rider_settles_on_the_trim() {
+        let f = path("configs/routes/tight/steady_circle_r20.toml");
+        for tf in TRIKES {
+            let v = vehicle(tf);
+            let st = setup(&f, &read_route(&f).unwrap(), vehicle_width_m(&v.spec)).unwrap();
+            assert_eq!(st.turn_kappa_max, Some(1.0 / 20.0));
+            let speeds = [40.0 / 3.6, 50.0 / 3.6];
+            let sch = v.schedule_for(&st, &speeds).unwrap();
+            for (p, levels) in sch.points.iter().zip(&sch.turns) {
+                let a_max = p.speed_mps.powi(2) / 20.0;
+                let n = (a_max / trike_dynamics::rider::TURN_LEVEL_STEP_MPS2).floor() as usize;
+                assert_eq!(levels.len(), 2 * n, "{tf}: {a_max}");
+                let top = levels.last().unwrap().lateral_accel_mps2();
+                assert!((top - a_max).abs() < 1e-9 * a_max, "{tf}: {top} vs {a_max}");
+                for g in levels {
+                    assert!(g.closed_loop.iter().all(|l| l.re < 0.0), "{tf}");
+                }
+            }
+            let runs = drive(&v, &st, &speeds).unwrap();
+            let mut mirror = st.clone();
+            mirror.route = trike_dynamics::route::Route::steady_circle(
+                -20.0,
+                30.0,
+                120.0,
+                40.0,
+                vehicle_width_m(&v.spec),
+            )
+            .unwrap();
+            mirror.turn_kappa_max = Some(1.0 / 20.0);
+            let right = drive(&v, &mirror, &speeds).unwrap();
+            for ((run, r), &speed) in runs.into_iter().zip(right).zip(&speeds) {
+                let run = run.unwrap();
+                let r = r.unwrap();
+                assert!(
+                    run.passed && r.passed,
+                    "{tf}: {:?} {:?}",
+                    run.outcome,
+                    r.outcome
+                );
+                let trim = steady_turn(
+                    &v.model,
+                    &TurnSpec {
+                        speed_mps: speed,
+                        radius_m: 20.0,
+                        steer_joint: v.steer_joint.clone(),
+                        drive_wheel: v.drive_wheel.clone(),
+                    },
+                    None,
+                )
+                .unwrap();
+                let t = run.indexes.steady_torque_nm.unwrap();
+                let phi = run.indexes.steady_roll_rad.unwrap();
+                eprintln!(
+                    "{tf} at {:.0} km/h: rider τ {t:.5} N·m, φ {:.4}°; trim τ {:.5} N·m, φ {:.4}°",
+                    speed * 3.6,
+                    phi.to_degrees(),
+                    trim.steer_torque_nm,
+                    trim.roll_rad.to_degrees()
+                );
+                let tt = trim.steer_torque_nm;
+                assert!((t - tt).abs() <= 1e-2 * tt.abs(), "{tf}: {t} vs {tt}");
+                assert!(
+                    (phi - trim.roll_rad).abs() <= 1e-2 * trim.roll_rad.abs(),
+                    "{tf}"
+                );
+                let tr = r.indexes.steady_torque_nm.unwrap();
+                let pr = r.indexes.steady_roll_rad.unwrap();
+                assert!((t + tr).abs() <= 1e-3 * t.abs(), "{tf}: {t} vs {tr}");
+                assert!((phi + pr).abs() <= 1e-3 * phi.abs(), "{tf}: {phi} vs {pr}");
+            }
+        }
+    }
+
+    /// The shipped steady circle (R = 100 m, 1.9 m/s² at 50 km/h) asks for
+    /// no turn levels: its rider is the upright design, so its runs are the
+    /// same as before `turn_schedule` existed; the other routes do not ask
+    /// for them at all.
+    #[test]
+    fn the_shipped_routes_keep_the_upright_rider() {
+        let v = vehicle("configs/vehicles/research_2f1r.toml");
+        let st = shipped("steady_circle", &v);
+        assert_eq!(st.turn_kappa_max, Some(0.01));
+        let sch = v.schedule_for(&st, &st.speeds_mps).unwrap();
+        assert!(sch.turns.iter().all(|t| t.is_empty()));
+        for name in ["slalom", "lane_change", "obstacle_avoidance"] {
+            assert_eq!(shipped(name, &v).turn_kappa_max, None, "{name}");
         }
     }
 
