@@ -1162,6 +1162,10 @@ impl Model {
         let far =
             warm.is_none() && (0..self.n_internal).any(|k| q[6 + k].abs() > WALK_OUT_FROM_RAD);
         if far {
+            // No direct Newton from the design pose as a last resort: where
+            // the walk fails even in 64 steps, the linkage does not assemble
+            // on the vehicle's branch, and Newton from the design could only
+            // land on another assembly (the reason for walking).
             return self.walk_out(q, factored).map_err(DynamicsError::Solve);
         }
         match self.solve_linkage(&mut cache, &inp, &start, factored, std::f64::consts::PI) {

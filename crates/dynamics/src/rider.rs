@@ -510,9 +510,10 @@ impl Schedule {
     /// design follows turns of 4 m/s², docs/routes.md). The rider then interpolates its gains
     /// and their references (the trim's state, torque and heading offset)
     /// in the lateral acceleration `V² κ` of the path under the vehicle as
-    /// well as in speed. A level whose steady turn does not exist ends that
-    /// side's levels (the schedule holds the last one beyond it); each
-    /// point's closed loop is checked stable.
+    /// well as in speed. A level whose steady turn does not exist, or
+    /// about whose turn no stable closed loop is found, ends that side's
+    /// levels (the schedule holds the last one beyond it); every point
+    /// kept has a stable closed loop.
     pub fn with_turns(
         model: &Model,
         q_ref: &DVector<f64>,
@@ -522,17 +523,17 @@ impl Schedule {
         kappa_max: f64,
         weights: &RiderWeights,
     ) -> Result<Schedule, DynamicsError> {
-        let mut sch = Schedule::new(model, q_ref, steer_joint, speeds_mps, weights)?;
         if !(kappa_max.is_finite() && kappa_max >= 0.0) {
             return Err(invalid(format!(
                 "rider schedule: the largest curvature {kappa_max} 1/m must be finite and not negative"
             )));
         }
+        let mut sch = Schedule::new(model, q_ref, steer_joint, speeds_mps, weights)?;
         for (i, p) in sch.points.iter().enumerate() {
             let v = p.speed_mps;
             let a_max = v * v * kappa_max;
             let n = (a_max / TURN_LEVEL_STEP_MPS2).floor() as usize;
-            let mut levels = Vec::with_capacity(2 * n);
+            let mut levels = Vec::new();
             for sign in [1.0, -1.0] {
                 let mut guess: Option<Trim> = None;
                 for l in 1..=n {
@@ -546,7 +547,10 @@ impl Schedule {
                     let Ok(trim) = steady_turn(model, &spec, guess.as_ref()) else {
                         break;
                     };
-                    levels.push(design_about_trim(model, &trim, &spec, weights)?);
+                    let Ok(g) = design_about_trim(model, &trim, &spec, weights) else {
+                        break;
+                    };
+                    levels.push(g);
                     guess = Some(trim);
                 }
             }
@@ -729,7 +733,7 @@ impl Controller for PreviewRider {
                 nc + nu - 1 + aux.len()
             )));
         }
-        // The previewed mean curvatures, shared by both grid points.
+        // The previewed mean curvatures, shared by every blended point.
         let s0 = err.projection.point.s_m;
         let ds = v.max(0.0) * PREVIEW_STEP_S;
         let n_preview = blend
@@ -739,7 +743,10 @@ impl Controller for PreviewRider {
             .unwrap_or(0);
         let mut kbar = Vec::with_capacity(n_preview);
         self.path.mean_curvatures(s0, ds, n_preview, &mut kbar);
-        // w = −K z, with z = [q_c − q_ref, u' − u_ref', aux − aux_ref, e_y, e_ψ, ι, τ].
+        // w = −Σ weight · (K (z − z_ref) + Σ k_i (κ_i − κ_ref)) over the
+        // blended points, with z − z_ref = [q_c − q_c,ref, u' − u'_ref,
+        // aux − aux_ref, e_y, e_ψ − e_ψ,ref, ι, τ − τ_ref] (the delayed and
+        // lagged torques also from τ_ref: about a trim they settle there).
         let mut w = 0.0;
         for &(g, wt) in &blend {
             let mut acc = 0.0;
@@ -760,10 +767,10 @@ impl Controller for PreviewRider {
                 + g.k[n + 2] * iota
                 + g.k[n + 3] * (tau - g.tau_ref);
             if e.delay {
-                acc += g.k[e.xi()] * xi;
+                acc += g.k[e.xi()] * (xi - g.tau_ref);
             }
             if e.lag {
-                acc += g.k[e.ta()] * ta;
+                acc += g.k[e.ta()] * (ta - g.tau_ref);
             }
             for (kp, k) in g.preview.iter().zip(&kbar) {
                 acc += kp * (k - g.kappa_ref);

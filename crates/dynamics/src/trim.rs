@@ -114,14 +114,21 @@ pub fn steady_turn(
         radius_m: f64::INFINITY,
         ..spec.clone()
     };
-    let mut t = newton_turn(model, &straight, None)?;
-    let straight_trim = t.clone();
+    // Straight running at this speed: the continuation's start, and the
+    // loads against which a turn's wheels count as lifting.
+    let straight_run = newton_turn(model, &straight, None);
     if let Some(g) = guess
         && let Ok(t) = newton_turn(model, spec, Some(g))
-        && loaded(&t, &straight_trim).is_ok()
+        && straight_run
+            .as_ref()
+            .map_or(true, |s| loaded(&t, s).is_ok())
     {
+        // (Without a straight-running trim to compare with, the turn found
+        // from a nearby steady turn stands: the guess was one.)
         return Ok(t);
     }
+    let mut t = straight_run?;
+    let straight_trim = t.clone();
     let v = spec.speed_mps;
     let a_lat = (v * v / spec.radius_m).abs();
     let steps = ((a_lat / CONTINUATION_STEP_MPS2).ceil() as usize).clamp(1, 400);
@@ -515,11 +522,13 @@ pub enum TurnLimit {
     },
     /// A wheel is lifting: its load has fallen below
     /// [`WHEEL_LIFT_FRACTION`] of its load in straight running (the
-    /// vehicle is capsizing off it).
+    /// vehicle is capsizing off it) — at the last steady turn, or, since
+    /// the continuation rejects such turns ([`DynamicsError::WheelOff`]),
+    /// at the rejected next step, whose load this is.
     WheelLift {
         /// The wheel.
         wheel: String,
-        /// Its load at the last steady turn, N.
+        /// Its load at the last steady turn or the rejected next step, N.
         load_n: f64,
         /// Its load in straight running at the same speed, N.
         straight_load_n: f64,

@@ -980,6 +980,32 @@ mod tests {
                 assert!((t + tr).abs() <= 1e-3 * t.abs(), "{tf}: {t} vs {tr}");
                 assert!((phi + pr).abs() <= 1e-3 * phi.abs(), "{tf}: {phi} vs {pr}");
             }
+            // With the rider's body (0.1 s neuromuscular lag, 0.15 s
+            // reaction delay, both in the design model) the turn points'
+            // delayed and lagged torques are taken from the trim's torque
+            // too, and the rider still settles on the trim at 40 km/h.
+            let mut slow = st.clone();
+            slow.weights.neuromuscular_lag_s = 0.1;
+            slow.weights.reaction_delay_s = 0.15;
+            let run = drive(&v, &slow, &speeds[..1]).unwrap().remove(0).unwrap();
+            assert!(run.passed, "{tf} with lag and delay: {:?}", run.outcome);
+            let trim = steady_turn(
+                &v.model,
+                &TurnSpec {
+                    speed_mps: speeds[0],
+                    radius_m: 20.0,
+                    steer_joint: v.steer_joint.clone(),
+                    drive_wheel: v.drive_wheel.clone(),
+                },
+                None,
+            )
+            .unwrap();
+            let t = run.indexes.steady_torque_nm.unwrap();
+            let tt = trim.steer_torque_nm;
+            assert!(
+                (t - tt).abs() <= 1e-2 * tt.abs(),
+                "{tf} with lag and delay: {t} vs {tt}"
+            );
         }
     }
 
