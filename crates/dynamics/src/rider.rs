@@ -570,23 +570,27 @@ impl Schedule {
         if levels.is_empty() {
             return [(straight, 1.0), (straight, 0.0)];
         }
-        // The points in curvature order, the straight one among them.
-        let mut all: Vec<&GainPoint> = levels.iter().filter(|g| g.kappa_ref < 0.0).collect();
-        all.push(straight);
-        all.extend(levels.iter().filter(|g| g.kappa_ref > 0.0));
-        let first = all[0];
-        let last = all[all.len() - 1];
+        // The points in curvature order, the straight one among them (the
+        // levels are sorted by curvature; no allocation: this runs at
+        // every evaluation of the equations of motion).
+        let n_neg = levels.partition_point(|g| g.kappa_ref < 0.0);
+        let count = levels.len() + 1;
+        let at = |j: usize| match j.cmp(&n_neg) {
+            std::cmp::Ordering::Less => &levels[j],
+            std::cmp::Ordering::Equal => straight,
+            std::cmp::Ordering::Greater => &levels[j - 1],
+        };
+        let (first, last) = (at(0), at(count - 1));
         if kappa <= first.kappa_ref {
             return [(first, 1.0), (first, 0.0)];
         }
         if kappa >= last.kappa_ref {
             return [(last, 1.0), (last, 0.0)];
         }
-        let j = all
-            .iter()
-            .position(|g| g.kappa_ref > kappa)
-            .unwrap_or(all.len() - 1);
-        let (a, b) = (all[j - 1], all[j]);
+        let j = (1..count)
+            .find(|&j| at(j).kappa_ref > kappa)
+            .unwrap_or(count - 1);
+        let (a, b) = (at(j - 1), at(j));
         let wb = (kappa - a.kappa_ref) / (b.kappa_ref - a.kappa_ref);
         [(a, 1.0 - wb), (b, wb)]
     }
@@ -711,17 +715,21 @@ impl Controller for PreviewRider {
         // The gain points blended: the two grid speeds around `v`, and at
         // each the two points around the curvature under the vehicle
         // (the straight point alone without turn levels).
-        let mut blend: Vec<(&GainPoint, f64)> = Vec::with_capacity(4);
+        // (A fixed array: this runs at every evaluation.)
+        let mut slots = [(&sch.points[ia], 0.0); 4];
+        let mut nb = 0;
         for (i, wi) in [(ia, 1.0 - wb), (ib, wb)] {
             if wi == 0.0 {
                 continue;
             }
             for (g, wk) in sch.around(i, kappa) {
                 if wk != 0.0 {
-                    blend.push((g, wi * wk));
+                    slots[nb] = (g, wi * wk);
+                    nb += 1;
                 }
             }
         }
+        let blend = &slots[..nb];
         let ga = blend.first().map_or(&sch.points[ia], |b| b.0);
         let n = ga.k.len() - Ext::new(0, &sch.weights).len();
         let e = Ext::new(n, &sch.weights);
@@ -748,7 +756,7 @@ impl Controller for PreviewRider {
         // aux − aux_ref, e_y, e_ψ − e_ψ,ref, ι, τ − τ_ref] (the delayed and
         // lagged torques also from τ_ref: about a trim they settle there).
         let mut w = 0.0;
-        for &(g, wt) in &blend {
+        for &(g, wt) in blend {
             let mut acc = 0.0;
             for (k, &c) in sch.coords.iter().enumerate() {
                 // A point made by `design` alone has no reference of its

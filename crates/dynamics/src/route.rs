@@ -143,6 +143,24 @@ pub const LEAD_IN_M: f64 = 20.0;
 pub const CIRCLE_RUN_OUT_M: f64 = 60.0;
 
 impl Route {
+    /// The largest path curvature over the run, 1/m: the circle's for a
+    /// steady circle, otherwise the largest `|κ|` at 0.25 m spacing of arc
+    /// up to [`Route::end_m`] (what the rider's turn levels are designed
+    /// up to, [`crate::rider::Schedule::with_turns`]).
+    pub fn largest_curvature(&self) -> f64 {
+        if let RouteKind::SteadyCircle { radius_m, .. } = self.kind {
+            return 1.0 / radius_m.abs();
+        }
+        let n = (self.end_m / 0.25).ceil() as usize;
+        (0..=n)
+            .map(|k| {
+                self.path
+                    .curvature_at((k as f64 * 0.25).min(self.end_m))
+                    .abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// A steady circle: [`LEAD_IN_M`] straight, a clothoid of `transition_m`
     /// into the circle of `radius_m` (positive left), then `arc_m` of
     /// circle of which the last `measure_m` is averaged.

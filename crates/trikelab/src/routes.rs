@@ -295,7 +295,7 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
         .as_ref()
         .and_then(|r| r.turn_schedule)
         .unwrap_or(matches!(route.kind, RouteKind::SteadyCircle { .. }));
-    let turn_kappa_max = turn_schedule.then(|| largest_curvature(&route));
+    let turn_kappa_max = turn_schedule.then(|| route.largest_curvature());
     let (mut rtol, mut dt) = (DEFAULT_RTOL, 0.01);
     if let Some(i) = &rf.integration {
         if let Some(r) = i.rtol {
@@ -719,23 +719,6 @@ pub fn kind_label(route: &Route) -> &'static str {
     }
 }
 
-/// The largest path curvature of `route` over its run, 1/m: the circle's
-/// for a steady circle, otherwise the largest `|κ|` at 0.25 m spacing.
-fn largest_curvature(route: &Route) -> f64 {
-    if let RouteKind::SteadyCircle { radius_m, .. } = route.kind {
-        return 1.0 / radius_m.abs();
-    }
-    let n = (route.end_m / 0.25).ceil() as usize;
-    (0..=n)
-        .map(|k| {
-            route
-                .path
-                .curvature_at((k as f64 * 0.25).min(route.end_m))
-                .abs()
-        })
-        .fold(0.0, f64::max)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -928,6 +911,20 @@ mod tests {
                     assert!(g.closed_loop.iter().all(|l| l.re < 0.0), "{tf}");
                 }
             }
+            // The trim of the circle at `speed`.
+            let trim_at = |speed: f64| {
+                steady_turn(
+                    &v.model,
+                    &TurnSpec {
+                        speed_mps: speed,
+                        radius_m: 20.0,
+                        steer_joint: v.steer_joint.clone(),
+                        drive_wheel: v.drive_wheel.clone(),
+                    },
+                    None,
+                )
+                .unwrap()
+            };
             let runs = drive(&v, &st, &speeds).unwrap();
             let mut mirror = st.clone();
             mirror.route = trike_dynamics::route::Route::steady_circle(
@@ -949,17 +946,7 @@ mod tests {
                     run.outcome,
                     r.outcome
                 );
-                let trim = steady_turn(
-                    &v.model,
-                    &TurnSpec {
-                        speed_mps: speed,
-                        radius_m: 20.0,
-                        steer_joint: v.steer_joint.clone(),
-                        drive_wheel: v.drive_wheel.clone(),
-                    },
-                    None,
-                )
-                .unwrap();
+                let trim = trim_at(speed);
                 let t = run.indexes.steady_torque_nm.unwrap();
                 let phi = run.indexes.steady_roll_rad.unwrap();
                 eprintln!(
@@ -989,19 +976,8 @@ mod tests {
             slow.weights.reaction_delay_s = 0.15;
             let run = drive(&v, &slow, &speeds[..1]).unwrap().remove(0).unwrap();
             assert!(run.passed, "{tf} with lag and delay: {:?}", run.outcome);
-            let trim = steady_turn(
-                &v.model,
-                &TurnSpec {
-                    speed_mps: speeds[0],
-                    radius_m: 20.0,
-                    steer_joint: v.steer_joint.clone(),
-                    drive_wheel: v.drive_wheel.clone(),
-                },
-                None,
-            )
-            .unwrap();
             let t = run.indexes.steady_torque_nm.unwrap();
-            let tt = trim.steer_torque_nm;
+            let tt = trim_at(speeds[0]).steer_torque_nm;
             assert!(
                 (t - tt).abs() <= 1e-2 * tt.abs(),
                 "{tf} with lag and delay: {t} vs {tt}"
