@@ -195,6 +195,29 @@ fn contact_axes(a: &Vector3<f64>) -> Result<(Vector3<f64>, Vector3<f64>), Dynami
     Ok((ex, Vector3::z().cross(&ex)))
 }
 
+/// The spin axis `a` of a wheel turned to point to the wheel's left: its
+/// heading `a × z` points along the body's heading `(cos ψ, sin ψ, 0)`.
+fn left_axis(a: Vector3<f64>, yaw: f64) -> Vector3<f64> {
+    let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    if a.cross(&Vector3::z()).dot(&heading) < 0.0 {
+        -a
+    } else {
+        a
+    }
+}
+
+/// Steer angle of a wheel with left-pointing spin axis `a` on a body of
+/// yaw `yaw`: the heading of its road axis `a × z` less the body's, in
+/// (−π, π].
+fn wheel_heading(a: &Vector3<f64>, yaw: f64) -> Result<f64, DynamicsError> {
+    let (ex, _) = contact_axes(a)?;
+    let heading = ex.y.atan2(ex.x) - yaw;
+    Ok(
+        (heading + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI,
+    )
+}
+
 /// One tire's contact at a state ([`Model::tire_contact`]).
 #[derive(Debug, Clone, Copy)]
 struct TireContact {
@@ -1374,7 +1397,6 @@ impl Model {
         let mut contact = DMatrix::zeros(3 * nw, n);
         let mut heights = Vec::with_capacity(nw);
         let mut wheel_axis = Vec::with_capacity(nw);
-        let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
         for (wi, wg) in self.wheels.iter().enumerate() {
             let WheelPlacement {
                 centre: x_rel,
@@ -1383,13 +1405,7 @@ impl Model {
                 height,
             } = self.wheel_placement(wi, &pose, &r0, &p0)?;
             heights.push(height);
-            // The axis pointing to the wheel's left: its heading a × z
-            // points along the body's heading.
-            wheel_axis.push(if a.cross(&Vector3::z()).dot(&heading) < 0.0 {
-                -a
-            } else {
-                a
-            });
+            wheel_axis.push(left_axis(a, yaw));
             // The contact point moves with the carrier and the spin.
             let y = r0 * x_rel + rel;
             let sc = self.spin(wi);
@@ -1580,7 +1596,8 @@ impl Model {
         })
     }
 
-    /// Energy and forward speed on tires without the partial velocities:
+    /// Energy, forward speed and the tires' steer angles (as
+    /// [`WheelState::steer_rad`]) without the partial velocities:
     /// the pose, its factor and one twist `J⁻¹ E q̇_internal` give every
     /// body's velocity (`ṗ₀ + Ω × R₀ x + R₀ ẋ`) and angular velocity.
     fn energy_and_speed_on_tires(
@@ -1588,7 +1605,7 @@ impl Model {
         q: &DVector<f64>,
         u: &DVector<f64>,
         warm: Option<&Warm>,
-    ) -> Result<(f64, f64, f64), DynamicsError> {
+    ) -> Result<(f64, f64, f64, Vec<f64>), DynamicsError> {
         let (pose, _, _, factor) = self.linkage_pose(q, warm, self.n_internal > 0)?;
         let (yaw, roll, pitch) = (q[3], q[4], q[5]);
         let (sy, cy) = yaw.sin_cos();
@@ -1653,14 +1670,17 @@ impl Model {
             }
             v += e.spec.force((xs[1] - xs[0]).norm(), 0.0).1;
         }
+        let mut steer = Vec::with_capacity(self.tires.len());
         for (wi, tire) in self.tires.iter().enumerate() {
-            let d = (-self.wheel_placement(wi, &pose, &r0, &p0)?.height).max(0.0);
+            let wp = self.wheel_placement(wi, &pose, &r0, &p0)?;
+            let d = (-wp.height).max(0.0);
             v += 0.5 * tire.radial_stiffness_n_per_m() * d * d;
+            steer.push(wheel_heading(&left_axis(wp.axis, yaw), yaw)?);
         }
         for (st, c) in &self.stops {
             v += st.force(q[*c], 0.0).1;
         }
-        Ok((t, v, speed))
+        Ok((t, v, speed, steer))
     }
 
     /// `B(q)`, `q̇ = B u`, from the contact rows.
@@ -2326,16 +2346,19 @@ impl Model {
         u: &DVector<f64>,
     ) -> Result<(f64, f64, f64), DynamicsError> {
         self.energy_and_speed_from(q, u, None)
+            .map(|(t, v, s, _)| (t, v, s))
     }
 
     /// [`Model::energy_and_speed`] with the linkage pose solved from
-    /// `warm` (the design pose when `None`).
+    /// `warm` (the design pose when `None`), and from the same pose each
+    /// tire's steer angle ([`WheelState::steer_rad`]; none for rolling
+    /// contact).
     pub(crate) fn energy_and_speed_from(
         &self,
         q: &DVector<f64>,
         u: &DVector<f64>,
         warm: Option<&Warm>,
-    ) -> Result<(f64, f64, f64), DynamicsError> {
+    ) -> Result<(f64, f64, f64, Vec<f64>), DynamicsError> {
         self.check_len("the speeds u", u, self.n_speeds())?;
         if self.has_tires() {
             return self.energy_and_speed_on_tires(q, u, warm);
@@ -2365,7 +2388,7 @@ impl Model {
         for (st, c) in &self.stops {
             v += st.force(q[*c], 0.0).1;
         }
-        Ok((t, v, speed))
+        Ok((t, v, speed, Vec::new()))
     }
 
     /// Mass body of the last wheel (the rear one).
@@ -2535,15 +2558,12 @@ impl Model {
         let mut out = Vec::with_capacity(self.tires.len());
         for (wi, tire) in self.tires.iter().enumerate() {
             let TireContact {
-                ex,
                 speed_mps: speed,
                 fz_n: fz,
                 gamma_rad: gamma,
                 ..
             } = self.tire_contact(kin, qd, wi)?;
-            let heading = ex.y.atan2(ex.x) - kin.yaw;
-            let heading = (heading + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-                - std::f64::consts::PI;
+            let heading = wheel_heading(&kin.wheel_axis[wi], kin.yaw)?;
             let (kappa, tan_alpha) = (aux[2 * wi], aux[2 * wi + 1]);
             let f = tire.forces(&TireInput {
                 fz_n: fz,

@@ -665,35 +665,16 @@ fn evaluate(
     rider: &dyn Rider,
     speed_mps: f64,
     raw: Vec<crate::sim::Sample>,
-    mut outcome: Outcome,
+    outcome: Outcome,
     stats: Stats,
 ) -> Result<RouteRun, DynamicsError> {
     let mut samples: Vec<RouteSample> = Vec::with_capacity(raw.len());
-    let mut warm = None;
     for s in &raw {
         let q = &s.state.q;
         let u = &s.state.u;
         // The station: projected around the previous sample's.
         let s_prev = samples.last().map_or(0.0, |p: &RouteSample| p.s_m);
         let err = rider.errors(q, &[0.0, 0.0, s_prev]);
-        let got = model
-            .channels_from(q, u, &s.state.aux, warm.as_ref())
-            .or_else(|_| model.channels_from(q, u, &s.state.aux, None));
-        let (ch, w) = match got {
-            Ok(x) => x,
-            Err(error) => {
-                // A state the integrator accepted but whose channels
-                // cannot be evaluated ends the record there.
-                if matches!(outcome, Outcome::Completed) {
-                    outcome = Outcome::ConstraintFailure {
-                        t_s: s.state.t,
-                        error,
-                    };
-                }
-                break;
-            }
-        };
-        warm = Some(w);
         samples.push(RouteSample {
             t_s: s.state.t,
             s_m: err.projection.point.s_m,
@@ -709,8 +690,16 @@ fn evaluate(
             steer_torque_nm: s.controls.first().copied().unwrap_or(0.0),
             drive_torque_nm: s.controls.get(1).copied().unwrap_or(0.0),
             lateral_accel_mps2: u[Coord::X as usize] * u[Coord::Yaw as usize],
-            wheel_steer_rad: ch.wheels.iter().map(|w| w.steer_rad).collect(),
-            wheel_slip_rad: ch.wheels.iter().map(|w| w.alpha_rad).collect(),
+            wheel_steer_rad: s.wheel_steer_rad.clone(),
+            // The lagged slips `[κ₁, tan α₁, …]` (as WheelState::alpha_rad).
+            wheel_slip_rad: s
+                .state
+                .aux
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .map(|t| t.atan())
+                .collect(),
         });
     }
     // v̇_y by central differences.

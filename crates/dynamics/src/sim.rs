@@ -526,6 +526,10 @@ pub struct Sample {
     pub energy_j: f64,
     /// Forward speed ([`Model::forward_speed`]), m/s.
     pub forward_speed_mps: f64,
+    /// Each tire's steer angle ([`crate::model::WheelState::steer_rad`],
+    /// from the same pose solve as the energy), rad; empty for rolling
+    /// contact.
+    pub wheel_steer_rad: Vec<f64>,
     /// The value of each input at this time (N·m), in the order given.
     pub inputs: Vec<f64>,
     /// The torque of each controller load at this time (N·m), in the order
@@ -593,7 +597,7 @@ fn sample(
             value: *x,
         });
     }
-    let (t, v, fs) = model.energy_and_speed_from(&s.q, &s.u, warm)?;
+    let (t, v, fs, wheel_steer_rad) = model.energy_and_speed_from(&s.q, &s.u, warm)?;
     let energy_j = finite_or(t + v, "energy", s.t)?;
     let forward_speed_mps = finite_or(fs, "forward speed", s.t)?;
     let inputs = inputs.iter().map(|i| i.torque_nm.at(s.t)).collect();
@@ -609,6 +613,7 @@ fn sample(
         state: s,
         energy_j,
         forward_speed_mps,
+        wheel_steer_rad,
         inputs,
         controls,
     })

@@ -224,3 +224,58 @@ fn the_linearisation_about_a_trim_continues_the_straight_running_one() {
     assert!(d_inf < 1e-6, "{d_inf}");
     assert!(d_far < d_near && d_far < 1e-2, "{d_far} {d_near}");
 }
+
+#[test]
+fn each_sample_carries_the_steer_angles_of_its_channels() {
+    // A run's samples record each tire's steer angle from the pose solve of
+    // their energy; it equals the channels' steer angle at the sample's
+    // state (their poses solved from other starts, so to round-off), and
+    // the front wheel's follows the steer coordinate's sign.
+    use trike_dynamics::sim::{Input, Integrator, Profile, Simulation, State, run};
+    let model = Model::new(&common::bicycle_on_tires(1.0)).unwrap();
+    let q0 = model
+        .static_equilibrium(&DVector::zeros(model.n_coords()))
+        .unwrap();
+    let u0 = model.forward_speeds(&q0, 5.0).unwrap();
+    let steer = Input {
+        joint: "steer".into(),
+        torque_nm: Profile::Pulse {
+            t0_s: 0.05,
+            t1_s: 0.15,
+            value: 2.0,
+        },
+    };
+    let opts = Simulation {
+        integrator: Integrator::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            max_step_s: 0.01,
+        },
+        duration_s: 0.4,
+        output_step_s: 0.02,
+        ..Simulation::default()
+    };
+    let r = run(&model, &State::new(0.0, q0, u0), &[steer], &opts).unwrap();
+    assert_eq!(r.samples.len(), 21);
+    let mut turned = 0;
+    for s in &r.samples {
+        let st = &s.state;
+        let ch = model.channels(&st.q, &st.u, &st.aux).unwrap();
+        assert_eq!(s.wheel_steer_rad.len(), ch.wheels.len());
+        assert_eq!(ch.wheels.len(), 2);
+        for (a, w) in s.wheel_steer_rad.iter().zip(&ch.wheels) {
+            assert!((a - w.steer_rad).abs() < 1e-12, "{a} {}", w.steer_rad);
+        }
+        let delta = st.q[6];
+        if delta.abs() > 1e-4 {
+            turned += 1;
+            assert_eq!(
+                s.wheel_steer_rad[0].signum(),
+                delta.signum(),
+                "t = {}",
+                st.t
+            );
+        }
+    }
+    assert!(turned > 5, "the pulse turns the handlebar");
+}
