@@ -1142,9 +1142,16 @@ pub fn run_controlled(
                                 });
                             }
                         }
-                        // Accept: project onto the contact constraints.
+                        // Accept: project onto the contact constraints. On
+                        // tires there are none, and the FSAL stage has just
+                        // solved the linkage at exactly this state (all that
+                        // `assemble_from` would check there).
                         let (q1, u1, a1, x1) = split(&y1);
-                        let assembled = model.assemble_from(&q1, warm.borrow().as_ref());
+                        let assembled = if model.has_tires() {
+                            Ok(q1.clone())
+                        } else {
+                            model.assemble_from(&q1, warm.borrow().as_ref())
+                        };
                         match assembled {
                             Ok(qp) => {
                                 let moved = (&qp - &q1).amax();
