@@ -1,10 +1,11 @@
 //! Route benches (issue 15): the rider's gain schedule of the research
 //! trike at five speeds (10–50 km/h), upright and with the turn levels of
 //! a 20 m circle, and one ISO 3888-1 lane change at
-//! 30 km/h on tires with the rider and the speed hold (18 s simulated,
-//! DOPRI5 at the routes' default tolerance 1e-5). In-process baseline: the
-//! linearisation on tires at one speed that each grid point of the
-//! schedule needs.
+//! 30 km/h on tires with the rider and the speed hold (18 s simulated),
+//! by the routes' integrator (RK4 with its FSAL third-order estimate) and
+//! by DOPRI5, both at the routes' default tolerance 1e-5. In-process
+//! baseline: the linearisation on tires at one speed that each grid point
+//! of the schedule needs.
 //!
 //! Under `cargo test --benches` (debug, one iteration) the run is a 10 m
 //! straight, a smoke test that keeps CI fast.
@@ -23,7 +24,8 @@ use trike_dynamics::linear::state_space;
 use trike_dynamics::path::{Path as RoadPath, Segment};
 use trike_dynamics::rider::RiderWeights;
 use trike_dynamics::route::{Route, RouteKind, RouteOptions, run_route};
-use trike_dynamics::sim::{Integrator, Simulation};
+use trike_dynamics::sim::Simulation;
+use trikelab::routes::{DEFAULT_RTOL, RouteIntegrator};
 
 fn bench(c: &mut Criterion) {
     let full = std::env::args().any(|a| a == "--bench");
@@ -95,13 +97,9 @@ fn bench(c: &mut Criterion) {
             max_lateral_error_m: 1.0,
         }
     };
-    let opts = RouteOptions {
+    let opts = |method: RouteIntegrator| RouteOptions {
         simulation: Simulation {
-            integrator: Integrator::Dopri5 {
-                rtol: 1e-5,
-                atol: 1e-5,
-                max_step_s: 0.05,
-            },
+            integrator: method.with_tolerance(DEFAULT_RTOL),
             output_step_s: 0.01,
             ..Simulation::default()
         },
@@ -109,16 +107,22 @@ fn bench(c: &mut Criterion) {
         hold_time_constant_s: 1.0,
         max_drive_torque_nm: 500.0,
     };
-    g.bench_function("lane_change_30kmh", |b| {
-        b.iter(|| {
-            black_box(
-                run_route(&v.model, &route, &schedule, 30.0 / 3.6, &opts)
-                    .unwrap()
-                    .samples
-                    .len(),
-            )
-        })
-    });
+    for (name, method) in [
+        ("lane_change_30kmh", RouteIntegrator::Rk43),
+        ("lane_change_30kmh_dopri5", RouteIntegrator::Dopri5),
+    ] {
+        let o = opts(method);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    run_route(&v.model, &route, &schedule, 30.0 / 3.6, &o)
+                        .unwrap()
+                        .samples
+                        .len(),
+                )
+            })
+        });
+    }
     g.finish();
 }
 

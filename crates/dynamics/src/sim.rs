@@ -478,6 +478,20 @@ pub enum Integrator {
         /// Largest step, s (> 0).
         max_step_s: f64,
     },
+    /// Classical RK4 with error control: a third-order embedded solution
+    /// from a fifth, first-same-as-last stage (the derivative at the new
+    /// state, which starts the next step), so four evaluations a step;
+    /// samples by cubic Hermite interpolation. Per evaluation its
+    /// stability interval along lightly damped oscillatory eigenvalues is
+    /// 1.5–1.75 times DOPRI5's (docs/dynamics.md).
+    Rk43 {
+        /// Relative tolerance (> 0).
+        rtol: f64,
+        /// Absolute tolerance, in the units of each state component (> 0).
+        atol: f64,
+        /// Largest step, s (> 0).
+        max_step_s: f64,
+    },
 }
 
 impl Default for Integrator {
@@ -698,6 +712,11 @@ fn check(opts: &Simulation, inputs: &[Input]) -> Result<(), DynamicsError> {
             rtol,
             atol,
             max_step_s,
+        }
+        | Integrator::Rk43 {
+            rtol,
+            atol,
+            max_step_s,
         } => {
             for (w, x) in [
                 ("relative tolerance", rtol),
@@ -786,6 +805,56 @@ const D: [f64; 7] = [
     -1453857185.0 / 822651844.0,
     69997945.0 / 29380423.0,
 ];
+
+/// An embedded explicit Runge–Kutta pair whose last stage is the
+/// derivative at the new state (first same as last): nodes, stage rows
+/// (row `s` uses its first `s` entries; the last row is the propagated
+/// solution's weights), the weights of the error estimate `y − ŷ`, the
+/// dense-output weights (all zero: cubic Hermite between the step's ends)
+/// and the PI controller's exponents `h ∝ err^(−α) err_old^β`.
+struct Pair {
+    c: &'static [f64],
+    a: &'static [[f64; 6]],
+    e: &'static [f64],
+    d: &'static [f64],
+    alpha: f64,
+    beta: f64,
+}
+
+const DOPRI5: Pair = Pair {
+    c: &C,
+    a: &A,
+    e: &E,
+    d: &D,
+    alpha: PI_ALPHA,
+    beta: PI_BETA,
+};
+
+/// PI exponent `β` of [`RK43`]: DOPRI5's 0.04 scaled to the error
+/// estimate's order (h⁴ instead of h⁵).
+const RK43_BETA: f64 = 0.05;
+
+/// Classical RK4 (Kutta 1901) with the FSAL stage `k₅ = f(t + h, y₁)`.
+/// The embedded `ŷ = y + h (k₁/6 + k₂/3 + k₃/3 + k₅/6)` uses the derivative
+/// at the new state in place of `k₄`. With the nodes `(0, ½, ½, 1, 1)`,
+/// `b − b̂ = (0, 0, 0, γ, −γ)` is the only family meeting the
+/// third-order conditions (`Σ b̂ = 1`, `Σ b̂ c = ½`, `Σ b̂ c² = ⅓`,
+/// `Σ b̂ A c = ⅙`), and it fails `Σ b̂ A c² = 1/12` by `γ/12`: an estimate of
+/// order h⁴ for every `γ ≠ 0` (here `γ = 1/6`).
+const RK43: Pair = Pair {
+    c: &[0.0, 0.5, 0.5, 1.0, 1.0],
+    a: &[
+        [0.0; 6],
+        [0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.5, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0, 0.0, 0.0],
+    ],
+    e: &[0.0, 0.0, 0.0, 1.0 / 6.0, -1.0 / 6.0],
+    d: &[0.0; 5],
+    alpha: 0.25 - 0.75 * RK43_BETA,
+    beta: RK43_BETA,
+};
 
 /// Integrates `model` from `start` (dependent coordinates re-solved first)
 /// with the rider `inputs` for `opts.duration_s`, recording a [`Sample`]
@@ -1003,7 +1072,18 @@ pub fn run_controlled(
             rtol,
             atol,
             max_step_s,
+        }
+        | Integrator::Rk43 {
+            rtol,
+            atol,
+            max_step_s,
         } => {
+            let pair = if matches!(opts.integrator, Integrator::Rk43 { .. }) {
+                &RK43
+            } else {
+                &DOPRI5
+            };
+            let stages = pair.c.len();
             let mut k1 = match f(t, &y) {
                 Ok(k) => k,
                 Err(error) => {
@@ -1059,24 +1139,24 @@ pub fn run_controlled(
                 }
                 let h_step = h.min(t_end - t);
                 let attempt = (|| -> Attempt {
-                    let mut k: Vec<DVector<f64>> = Vec::with_capacity(7);
+                    let mut k: Vec<DVector<f64>> = Vec::with_capacity(stages);
                     k.push(k1.clone());
-                    for s in 1..7 {
+                    for s in 1..stages {
                         let mut ys = y.clone();
                         for (j, kj) in k.iter().enumerate() {
-                            if A[s][j] != 0.0 {
-                                ys.axpy(h_step * A[s][j], kj, 1.0);
+                            if pair.a[s][j] != 0.0 {
+                                ys.axpy(h_step * pair.a[s][j], kj, 1.0);
                             }
                         }
-                        if s == 6 {
-                            // The fifth-order solution (FSAL stage).
+                        if s == stages - 1 {
+                            // The propagated solution (FSAL stage).
                             match f(t + h_step, &ys) {
                                 Ok(k7) => {
                                     k.push(k7);
                                     let mut e = DVector::zeros(y.len());
                                     for (j, kj) in k.iter().enumerate() {
-                                        if E[j] != 0.0 {
-                                            e.axpy(h_step * E[j], kj, 1.0);
+                                        if pair.e[j] != 0.0 {
+                                            e.axpy(h_step * pair.e[j], kj, 1.0);
                                         }
                                     }
                                     let sc =
@@ -1087,7 +1167,7 @@ pub fn run_controlled(
                                 Err(e) => return Attempt::Failed(e),
                             }
                         }
-                        match f(t + C[s] * h_step, &ys) {
+                        match f(t + pair.c[s] * h_step, &ys) {
                             Ok(ks) => k.push(ks),
                             Err(e) => return Attempt::Failed(e),
                         }
@@ -1096,17 +1176,17 @@ pub fn run_controlled(
                 })();
                 match attempt {
                     Attempt::Failed(e) => {
-                        stats.evaluations += 6;
+                        stats.evaluations += stages - 1;
                         stats.rejected_steps += 1;
                         last_failure = Some(e);
                         h = h_step * 0.25;
                     }
                     Attempt::Done { y: y1, err, k } => {
-                        stats.evaluations += 6;
+                        stats.evaluations += stages - 1;
                         if !err.is_finite() || err > 1.0 {
                             stats.rejected_steps += 1;
                             let fac = if err.is_finite() {
-                                (SAFETY * err.powf(-PI_ALPHA)).clamp(0.2, 1.0)
+                                (SAFETY * err.powf(-pair.alpha)).clamp(0.2, 1.0)
                             } else {
                                 0.2
                             };
@@ -1118,11 +1198,13 @@ pub fn run_controlled(
                         let t1 = t + h_step;
                         let ydiff = &y1 - &y;
                         let bspl = &k[0] * h_step - &ydiff;
-                        let r4 = &ydiff - &k[6] * h_step - &bspl;
+                        let r4 = &ydiff - &k[stages - 1] * h_step - &bspl;
+                        // With no dense weights (RK43) the interpolant
+                        // below is the cubic Hermite of the step's ends.
                         let mut r5 = DVector::zeros(y.len());
                         for (j, kj) in k.iter().enumerate() {
-                            if D[j] != 0.0 {
-                                r5.axpy(h_step * D[j], kj, 1.0);
+                            if pair.d[j] != 0.0 {
+                                r5.axpy(h_step * pair.d[j], kj, 1.0);
                             }
                         }
                         while next_out <= n_out
@@ -1158,8 +1240,10 @@ pub fn run_controlled(
                                 y = join(&qp, &u1, &a1, &x1);
                                 t = t1;
                                 stats.accepted_steps += 1;
-                                let mut k7 =
-                                    k.into_iter().nth(6).unwrap_or_else(|| DVector::zeros(0));
+                                let mut k7 = k
+                                    .into_iter()
+                                    .nth(stages - 1)
+                                    .unwrap_or_else(|| DVector::zeros(0));
                                 if moved > 1e-12 || k7.len() != y.len() {
                                     match f(t, &y) {
                                         Ok(kk) => {
@@ -1192,8 +1276,8 @@ pub fn run_controlled(
                         // constants): smooth steps where stability, not
                         // accuracy, limits them.
                         let e = err.max(1e-10);
-                        let fac =
-                            (SAFETY * e.powf(-PI_ALPHA) * err_old.powf(PI_BETA)).clamp(0.2, 5.0);
+                        let fac = (SAFETY * e.powf(-pair.alpha) * err_old.powf(pair.beta))
+                            .clamp(0.2, 5.0);
                         err_old = e.max(1e-4);
                         h = (h_step * fac).min(max_step_s);
                     }
@@ -1206,4 +1290,81 @@ pub fn run_controlled(
         outcome: Outcome::Completed,
         stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Σ w_i φ(stage i)` for one order condition of an explicit pair.
+    fn weighted(w: &[f64], per_stage: &[f64]) -> f64 {
+        w.iter().zip(per_stage).map(|(a, b)| a * b).sum()
+    }
+
+    /// Per stage: `c_i^p`, `(A c^p)_i` and `(A A c)_i`.
+    fn terms(p: &Pair) -> (Vec<[f64; 4]>, Vec<[f64; 3]>, Vec<f64>) {
+        let s = p.c.len();
+        let cp: Vec<[f64; 4]> = p.c.iter().map(|c| [1.0, *c, c * c, c * c * c]).collect();
+        let ac: Vec<[f64; 3]> = (0..s)
+            .map(|i| {
+                let row = |k: usize| (0..i).map(|j| p.a[i][j] * cp[j][k]).sum::<f64>();
+                [row(1), row(2), row(3)]
+            })
+            .collect();
+        let aac = (0..s)
+            .map(|i| (0..i).map(|j| p.a[i][j] * ac[j][0]).sum())
+            .collect();
+        (cp, ac, aac)
+    }
+
+    /// The eight order conditions up to order four of weights `b`:
+    /// residuals (zero when met).
+    fn conditions(p: &Pair, b: &[f64]) -> [f64; 8] {
+        let (cp, ac, aac) = terms(p);
+        let col = |k: usize| cp.iter().map(|x| x[k]).collect::<Vec<_>>();
+        let cac: Vec<f64> = (0..p.c.len()).map(|i| p.c[i] * ac[i][0]).collect();
+        [
+            weighted(b, &col(0)) - 1.0,
+            weighted(b, &col(1)) - 0.5,
+            weighted(b, &col(2)) - 1.0 / 3.0,
+            weighted(b, &ac.iter().map(|x| x[0]).collect::<Vec<_>>()) - 1.0 / 6.0,
+            weighted(b, &col(3)) - 0.25,
+            weighted(b, &cac) - 1.0 / 8.0,
+            weighted(b, &ac.iter().map(|x| x[1]).collect::<Vec<_>>()) - 1.0 / 12.0,
+            weighted(b, &aac) - 1.0 / 24.0,
+        ]
+    }
+
+    #[test]
+    fn the_pairs_meet_their_order_conditions() {
+        for (name, p, order_hat) in [("RK43", &RK43, 3), ("DOPRI5", &DOPRI5, 4)] {
+            let s = p.c.len();
+            // The last row's weights (DOPRI5's seventh stage has weight 0).
+            let b: Vec<f64> = (0..s)
+                .map(|i| p.a[s - 1].get(i).copied().unwrap_or(0.0))
+                .collect();
+            // Row sums are the nodes.
+            for i in 0..s {
+                let sum: f64 = p.a[i][..i].iter().sum();
+                assert!((sum - p.c[i]).abs() < 1e-14, "{name}: row {i}");
+            }
+            // The propagated solution meets every condition to order 4.
+            for (k, r) in conditions(p, &b).iter().enumerate() {
+                assert!(r.abs() < 1e-14, "{name}: b, condition {k}: {r}");
+            }
+            // The embedded ŷ = b − e: order 3 (RK43) or 4 (DOPRI5) met…
+            let b_hat: Vec<f64> = (0..s).map(|i| b[i] - p.e[i]).collect();
+            let r = conditions(p, &b_hat);
+            let met = if order_hat == 3 { 4 } else { 8 };
+            for (k, x) in r.iter().take(met).enumerate() {
+                assert!(x.abs() < 1e-14, "{name}: b̂, condition {k}: {x}");
+            }
+            // … and RK43's fails a fourth-order one: a genuine estimate.
+            if order_hat == 3 {
+                assert!(r[4..].iter().any(|x| x.abs() > 1e-3), "{name}: {r:?}");
+            }
+            // FSAL: the last stage is at the step's end.
+            assert_eq!(p.c[s - 1], 1.0);
+        }
+    }
 }

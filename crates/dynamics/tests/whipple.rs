@@ -1319,3 +1319,41 @@ fn a_2f1r_with_kingpins_and_a_1_mm_track_has_the_benchmark_eigenvalues() {
     let ratio = rows[0].0 / rows[1].0;
     assert!((3.6..4.4).contains(&ratio), "t² convergence: {rows:?}");
 }
+
+#[test]
+fn rk43_conserves_energy_and_converges_with_its_tolerance() {
+    // The routes' integrator on the conservative Whipple bicycle over 1 s:
+    // the energy drift and the distance to a DOPRI5 run at 1e-10 fall with
+    // the tolerance, four evaluations a step.
+    use trike_dynamics::sim::{Integrator, Outcome, run};
+    let model = Model::new(&bicycle()).unwrap();
+    let start = kicked(&model, 4.6, 0.5);
+    let reference = run(&model, &start, &[], &dopri(1e-10, 1.0, 0.05)).unwrap();
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    for rtol in [1e-5, 1e-7, 1e-9] {
+        let mut opts = dopri(rtol, 1.0, 0.05);
+        opts.integrator = Integrator::Rk43 {
+            rtol,
+            atol: rtol * 1e-2,
+            max_step_s: 0.1,
+        };
+        let r = run(&model, &start, &[], &opts).unwrap();
+        assert_eq!(r.outcome, Outcome::Completed);
+        assert_eq!(r.samples.len(), reference.samples.len());
+        let d = energy_drift(&r);
+        let dist = r
+            .samples
+            .iter()
+            .zip(&reference.samples)
+            .map(|(a, b)| (&a.state.u - &b.state.u).amax())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "RK43 rtol {rtol:e}: drift {d:.3e}, distance {dist:.3e}, {:?}",
+            r.stats
+        );
+        assert!(d < 100.0 * rtol && dist < 100.0 * rtol, "{d} {dist}");
+        assert!(d < last.0 && dist < last.1, "falls with the tolerance");
+        assert!(r.stats.evaluations >= 4 * r.stats.accepted_steps);
+        last = (d, dist);
+    }
+}

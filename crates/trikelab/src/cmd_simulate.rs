@@ -83,10 +83,10 @@ pub struct SimulateArgs {
     /// Time integrator.
     #[arg(long, value_enum, default_value_t = IntegratorKind::Dopri5)]
     pub integrator: IntegratorKind,
-    /// Relative tolerance of `dopri5`.
+    /// Relative tolerance of `dopri5` and `rk43`.
     #[arg(long, default_value = "1e-8", value_parser = parse_positive)]
     pub rtol: f64,
-    /// Absolute tolerance of `dopri5` (rad, m, rad/s, m/s).
+    /// Absolute tolerance of `dopri5` and `rk43` (rad, m, rad/s, m/s).
     #[arg(long, default_value = "1e-8", value_parser = parse_positive)]
     pub atol: f64,
     /// Roll angle beyond which the vehicle counts as capsized, deg.
@@ -126,6 +126,13 @@ fn options(a: &SimulateArgs) -> Result<SimulateOptions, String> {
         a.atol,
         a.duration,
     );
+    if a.integrator == IntegratorKind::Rk43 {
+        sim.integrator = trike_dynamics::sim::Integrator::Rk43 {
+            rtol: a.rtol,
+            atol: a.atol,
+            max_step_s: 0.05,
+        };
+    }
     sim.capsize_roll_rad = a.capsize_deg.to_radians();
     let kick = KickOptions {
         speed_mps: a.speed,
@@ -163,6 +170,12 @@ fn heading(a: &SimulateArgs) -> RunHeading {
         integrator: match a.integrator {
             IntegratorKind::Dopri5 => {
                 format!("Dormand–Prince 5(4), rtol {:e}, atol {:e}", a.rtol, a.atol)
+            }
+            IntegratorKind::Rk43 => {
+                format!(
+                    "RK4 with a 3rd-order FSAL estimate, rtol {:e}, atol {:e}",
+                    a.rtol, a.atol
+                )
             }
             IntegratorKind::Rk4 => format!("RK4, step {} s", a.dt),
         },

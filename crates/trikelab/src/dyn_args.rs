@@ -287,6 +287,9 @@ pub enum EigenFormat {
 pub enum IntegratorKind {
     /// Dormand–Prince 5(4) with error control (`--rtol`, `--atol`).
     Dopri5,
+    /// Classical RK4 with its FSAL third-order error estimate and error
+    /// control (`--rtol`, `--atol`; the route runs' integrator).
+    Rk43,
     /// Classical RK4 with the fixed step `--dt`.
     Rk4,
 }

@@ -113,7 +113,9 @@ pub struct RiderFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntegrationFile {
-    /// Relative (and absolute) tolerance of DOPRI5.
+    /// The integrator: `"rk43"` (default) or `"dopri5"` (docs/dynamics.md).
+    pub method: Option<RouteIntegrator>,
+    /// Relative (and absolute) tolerance of the integrator.
     pub rtol: Option<f64>,
     /// Output step, s.
     pub output_step_s: Option<f64>,
@@ -168,7 +170,15 @@ pub fn parse_toml_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T
                 )
             })
             .unwrap_or((0, 0));
-        format!("{}:{line}:{col}: error: {}", file.display(), e.message())
+        // A bad value's message does not say whose: the key of its line.
+        let key = text
+            .lines()
+            .nth(line.saturating_sub(1))
+            .and_then(|l| l.split_once('='))
+            .map(|(k, _)| k.trim())
+            .filter(|k| !k.is_empty() && !k.starts_with('[') && !e.message().contains(k));
+        let at = key.map_or(String::new(), |k| format!(" (at `{k}`)"));
+        format!("{}:{line}:{col}: error: {}{at}", file.display(), e.message())
     })?;
     Ok((value, text))
 }
@@ -297,7 +307,11 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
         .unwrap_or(matches!(route.kind, RouteKind::SteadyCircle { .. }));
     let turn_kappa_max = turn_schedule.then(|| route.largest_curvature());
     let (mut rtol, mut dt) = (DEFAULT_RTOL, 0.01);
+    let mut method = RouteIntegrator::Rk43;
     if let Some(i) = &rf.integration {
+        if let Some(m) = i.method {
+            method = m;
+        }
         if let Some(r) = i.rtol {
             rtol = positive(file, "integration.rtol", r)?;
         }
@@ -313,11 +327,7 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
         weights,
         turn_kappa_max,
         simulation: Simulation {
-            integrator: Integrator::Dopri5 {
-                rtol,
-                atol: rtol,
-                max_step_s: 0.05,
-            },
+            integrator: method.with_tolerance(rtol),
             output_step_s: dt,
             ..Simulation::default()
         },
@@ -327,6 +337,39 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
 /// Default tolerance of route runs (relative and absolute): the route
 /// indexes agree with those at 1e-6 to about 1e-4 relative (docs/routes.md).
 pub const DEFAULT_RTOL: f64 = 1e-5;
+
+/// The integrator of route runs (`[integration] method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RouteIntegrator {
+    /// Classical RK4 with its FSAL third-order error estimate (the
+    /// default): at the default tolerance 29–32 % fewer evaluations than
+    /// DOPRI5 over the shipped routes, and closer to a tight reference
+    /// (docs/dynamics.md).
+    Rk43,
+    /// Dormand–Prince 5(4), the default before session 14.
+    Dopri5,
+}
+
+impl RouteIntegrator {
+    /// The integrator at relative and absolute tolerance `rtol`, steps of
+    /// at most 0.05 s.
+    pub fn with_tolerance(self, rtol: f64) -> Integrator {
+        let (atol, max_step_s) = (rtol, 0.05);
+        match self {
+            RouteIntegrator::Rk43 => Integrator::Rk43 {
+                rtol,
+                atol,
+                max_step_s,
+            },
+            RouteIntegrator::Dopri5 => Integrator::Dopri5 {
+                rtol,
+                atol,
+                max_step_s,
+            },
+        }
+    }
+}
 
 /// A vehicle ready for routes: its model, static equilibrium, steering
 /// joint and drive wheel.
@@ -826,6 +869,28 @@ mod tests {
         .unwrap();
         let e = setup(&f, &read_route(&f).unwrap(), 0.6).unwrap_err();
         assert!(e.contains("speeds_kmh"), "{e}");
+        // The integrator: RK43 by default, DOPRI5 on request, anything
+        // else an error at its line and key.
+        let lane = "kind = \"lane_change\"\nspeeds_kmh = [10]\n[lane_change]\noffset_m = 3.5\n";
+        std::fs::write(&f, lane).unwrap();
+        let st = setup(&f, &read_route(&f).unwrap(), 0.6).unwrap();
+        assert_eq!(
+            st.simulation.integrator,
+            RouteIntegrator::Rk43.with_tolerance(DEFAULT_RTOL)
+        );
+        std::fs::write(
+            &f,
+            format!("{lane}[integration]\nmethod = \"dopri5\"\nrtol = 1e-6\n"),
+        )
+        .unwrap();
+        let st = setup(&f, &read_route(&f).unwrap(), 0.6).unwrap();
+        assert!(matches!(
+            st.simulation.integrator,
+            trike_dynamics::sim::Integrator::Dopri5 { rtol, atol, .. } if rtol == 1e-6 && atol == 1e-6
+        ));
+        std::fs::write(&f, format!("{lane}[integration]\nmethod = \"euler\"\n")).unwrap();
+        let e = read_route(&f).unwrap_err();
+        assert!(e.contains("bad.toml:6:") && e.contains("method"), "{e}");
     }
 
     /// The rider on the steady circle settles on the trim of the same
