@@ -20,42 +20,13 @@ impl SmallLu {
     pub(crate) fn new(n: usize, mut a: Vec<f64>) -> SmallLu {
         debug_assert_eq!(a.len(), n * n);
         let mut piv = vec![0; n];
-        let mut mn = f64::INFINITY;
-        let mut mx = 0.0_f64;
-        let mut finite = true;
-        for k in 0..n {
-            let (p, best) =
-                (k..n)
-                    .map(|i| (i, a[i * n + k].abs()))
-                    .fold(
-                        (k, -1.0_f64),
-                        |(bi, bv), (i, v)| if v > bv { (i, v) } else { (bi, bv) },
-                    );
-            let p = if best < 0.0 { k } else { p };
-            piv[k] = p;
-            if p != k {
-                let (top, bottom) = a.split_at_mut(p * n);
-                top[k * n..(k + 1) * n].swap_with_slice(&mut bottom[..n]);
-            }
-            let (top, bottom) = a.split_at_mut((k + 1) * n);
-            let pivot_row = &top[k * n..];
-            let d = pivot_row[k];
-            mn = mn.min(d.abs());
-            mx = mx.max(d.abs());
-            if d == 0.0 || !d.is_finite() {
-                finite &= d.is_finite();
-                continue;
-            }
-            for row in bottom.chunks_exact_mut(n) {
-                let l = row[k] / d;
-                row[k] = l;
-                if l != 0.0 {
-                    for (x, y) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
-                        *x -= l * y;
-                    }
-                }
-            }
-        }
+        // One or two bodies: the order a constant at these call sites, so
+        // the compiler unrolls the same operations in the same order.
+        let (mn, mx, mut finite) = match n {
+            6 => eliminate(6, &mut a, &mut piv),
+            12 => eliminate(12, &mut a, &mut piv),
+            _ => eliminate(n, &mut a, &mut piv),
+        };
         // A non-finite entry anywhere in L or U makes every solve useless.
         finite &= a.iter().all(|x| x.is_finite());
         SmallLu {
@@ -81,6 +52,43 @@ impl SmallLu {
 
     /// Solves `A x = b` in place (`b.len() == n`).
     pub(crate) fn solve(&self, b: &mut [f64]) {
+        // The pose solve's blocks are one or two bodies: the same
+        // operations in the same order with the order a constant, which
+        // the compiler unrolls.
+        if let Ok(b6) = <&mut [f64; 6]>::try_from(&mut *b)
+            && self.n == 6
+        {
+            return self.solve_order(b6);
+        }
+        if let Ok(b12) = <&mut [f64; 12]>::try_from(&mut *b)
+            && self.n == 12
+        {
+            return self.solve_order(b12);
+        }
+        self.solve_any(b)
+    }
+
+    /// [`SmallLu::solve`] for the order `N == self.n`.
+    fn solve_order<const N: usize>(&self, b: &mut [f64; N]) {
+        let a = &self.a;
+        for (k, &p) in self.piv.iter().enumerate() {
+            if p != k {
+                b.swap(k, p);
+            }
+        }
+        for i in 1..N {
+            let row = &a[i * N..i * N + i];
+            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+            b[i] -= s;
+        }
+        for i in (0..N).rev() {
+            let row = &a[i * N + i + 1..(i + 1) * N];
+            let s: f64 = row.iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+            b[i] = (b[i] - s) / a[i * N + i];
+        }
+    }
+
+    fn solve_any(&self, b: &mut [f64]) {
         let n = self.n;
         debug_assert_eq!(b.len(), n);
         for (k, &p) in self.piv.iter().enumerate() {
@@ -99,6 +107,51 @@ impl SmallLu {
             b[i] = (b[i] - s) / self.a[i * n + i];
         }
     }
+}
+
+/// Gaussian elimination with partial pivoting of the row-major `n × n`
+/// matrix `a` in place (`L` below the diagonal, `U` on and above it), the
+/// row swaps into `piv`; returns the smallest and largest |U_kk| and
+/// whether every pivot was finite.
+#[inline(always)]
+fn eliminate(n: usize, a: &mut [f64], piv: &mut [usize]) -> (f64, f64, bool) {
+    let mut mn = f64::INFINITY;
+    let mut mx = 0.0_f64;
+    let mut finite = true;
+    for k in 0..n {
+        let (p, best) =
+            (k..n)
+                .map(|i| (i, a[i * n + k].abs()))
+                .fold(
+                    (k, -1.0_f64),
+                    |(bi, bv), (i, v)| if v > bv { (i, v) } else { (bi, bv) },
+                );
+        let p = if best < 0.0 { k } else { p };
+        piv[k] = p;
+        if p != k {
+            let (top, bottom) = a.split_at_mut(p * n);
+            top[k * n..(k + 1) * n].swap_with_slice(&mut bottom[..n]);
+        }
+        let (top, bottom) = a.split_at_mut((k + 1) * n);
+        let pivot_row = &top[k * n..];
+        let d = pivot_row[k];
+        mn = mn.min(d.abs());
+        mx = mx.max(d.abs());
+        if d == 0.0 || !d.is_finite() {
+            finite &= d.is_finite();
+            continue;
+        }
+        for row in bottom.chunks_exact_mut(n) {
+            let l = row[k] / d;
+            row[k] = l;
+            if l != 0.0 {
+                for (x, y) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *x -= l * y;
+                }
+            }
+        }
+    }
+    (mn, mx, finite)
 }
 
 #[cfg(test)]
@@ -133,6 +186,36 @@ mod tests {
                 let ax: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum();
                 prop_assert!((ax - b[i]).abs() < 1e-12 * (1.0 + 2.0 * n as f64), "row {}: {} against {}", i, ax, b[i]);
             }
+        }
+    }
+
+    #[test]
+    fn the_unrolled_orders_give_the_general_code_bit_for_bit() {
+        // Orders 6 and 12 take copies specialised to their order; the
+        // operations and their order are the general code's.
+        for n in [6usize, 12] {
+            let a: Vec<f64> = (0..n * n)
+                .map(|k| {
+                    ((k * 7919 % 113) as f64 - 56.0) / 17.0
+                        + if k % (n + 1) == 0 { 3.0 } else { 0.0 }
+                })
+                .collect();
+            let lu = SmallLu::new(n, a.clone());
+            let mut general = a.clone();
+            let mut piv = vec![0; n];
+            let (mn, mx, _) = eliminate(std::hint::black_box(n), &mut general, &mut piv);
+            assert_eq!(lu.a, general);
+            assert_eq!(lu.piv, piv);
+            assert_eq!(lu.pivots, (mn, mx));
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let (mut x1, mut x2) = (b.clone(), b.clone());
+            lu.solve(&mut x1);
+            lu.solve_any(&mut x2);
+            assert_eq!(x1, x2);
+            let r: f64 = (0..n)
+                .map(|i| ((0..n).map(|j| a[i * n + j] * x1[j]).sum::<f64>() - b[i]).abs())
+                .fold(0.0, f64::max);
+            assert!(r < 1e-12, "{r}");
         }
     }
 

@@ -178,7 +178,11 @@ pub fn parse_toml_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T
             .map(|(k, _)| k.trim())
             .filter(|k| !k.is_empty() && !k.starts_with('[') && !e.message().contains(k));
         let at = key.map_or(String::new(), |k| format!(" (at `{k}`)"));
-        format!("{}:{line}:{col}: error: {}{at}", file.display(), e.message())
+        format!(
+            "{}:{line}:{col}: error: {}{at}",
+            file.display(),
+            e.message()
+        )
     })?;
     Ok((value, text))
 }
