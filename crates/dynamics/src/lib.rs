@@ -18,8 +18,9 @@
 //! eigenvectors and named modes (faer), critical speeds and frequency
 //! responses ([`linear`]); solved for steady turns ([`trim`]: roll, steer,
 //! slips, forces, steering torque and the steady-circle indexes); and
-//! integrated in time by Dormand–Prince 5(4) with error control and dense
-//! output, or fixed-step RK4, under input profiles and controllers
+//! integrated in time by Dormand–Prince 5(4) or by RK4 with an FSAL
+//! third-order estimate (the route runs'), both with error control and
+//! dense output, or by fixed-step RK4, under input profiles and controllers
 //! ([`sim`], [`control`]: open-loop drive/brake, PI speed hold). The same
 //! code serves a bicycle and a 2F1R vehicle whose front wheels sit on a
 //! linkage.
