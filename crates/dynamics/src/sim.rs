@@ -9,6 +9,11 @@
 //!   `h ← 0.8 h err^(−0.17) err_old^(0.04)` limited to [0.2, 5] × h) and
 //!   Shampine's fourth-order dense output for the recorded samples (Hairer, Nørsett & Wanner,
 //!   *Solving Ordinary Differential Equations I*, §II.4–II.6);
+//! * [`Integrator::Rk43`] — classical RK4 with a first-same-as-last fifth
+//!   stage and its third-order embedded estimate, error control as above
+//!   (PI exponents scaled to the estimate's order) and cubic Hermite
+//!   samples: the route runs' integrator, whose stability per evaluation
+//!   along lightly damped eigenvalues is 1.5–1.75 times DOPRI5's;
 //! * [`Integrator::Rk4`] — the classical fixed-step method (kept as a
 //!   reference and for step studies).
 //!
@@ -810,8 +815,9 @@ const D: [f64; 7] = [
 /// derivative at the new state (first same as last): nodes, stage rows
 /// (row `s` uses its first `s` entries; the last row is the propagated
 /// solution's weights), the weights of the error estimate `y − ŷ`, the
-/// dense-output weights (all zero: cubic Hermite between the step's ends)
-/// and the PI controller's exponents `h ∝ err^(−α) err_old^β`.
+/// dense-output weights (Shampine's for DOPRI5; all zero for the cubic
+/// Hermite between the step's ends) and the PI controller's exponents
+/// `h ∝ err^(−α) err_old^β`.
 struct Pair {
     c: &'static [f64],
     a: &'static [[f64; 6]],
@@ -839,8 +845,9 @@ const RK43_BETA: f64 = 0.05;
 /// at the new state in place of `k₄`. With the nodes `(0, ½, ½, 1, 1)`,
 /// `b − b̂ = (0, 0, 0, γ, −γ)` is the only family meeting the
 /// third-order conditions (`Σ b̂ = 1`, `Σ b̂ c = ½`, `Σ b̂ c² = ⅓`,
-/// `Σ b̂ A c = ⅙`), and it fails `Σ b̂ A c² = 1/12` by `γ/12`: an estimate of
-/// order h⁴ for every `γ ≠ 0` (here `γ = 1/6`).
+/// `Σ b̂ A c = ⅙`), and it fails `Σ b̂ A c² = 1/12` by `γ/12` (and
+/// `Σ b̂ A A c = 1/24` by `−γ/12`): an estimate of order h⁴ for every
+/// `γ ≠ 0` (here `γ = 1/6`).
 const RK43: Pair = Pair {
     c: &[0.0, 0.5, 0.5, 1.0, 1.0],
     a: &[

@@ -1353,7 +1353,15 @@ fn rk43_conserves_energy_and_converges_with_its_tolerance() {
         );
         assert!(d < 100.0 * rtol && dist < 100.0 * rtol, "{d} {dist}");
         assert!(d < last.0 && dist < last.1, "falls with the tolerance");
-        assert!(r.stats.evaluations >= 4 * r.stats.accepted_steps);
+        // Four evaluations an attempt after the first, and one more after
+        // a step whose projection moved the state.
+        let attempts = r.stats.accepted_steps + r.stats.rejected_steps;
+        assert!(
+            r.stats.evaluations > 4 * attempts
+                && r.stats.evaluations <= 1 + 4 * attempts + r.stats.accepted_steps,
+            "{:?}",
+            r.stats
+        );
         last = (d, dist);
     }
 }

@@ -170,14 +170,7 @@ pub fn parse_toml_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T
                 )
             })
             .unwrap_or((0, 0));
-        // A bad value's message does not say whose: the key of its line.
-        let key = text
-            .lines()
-            .nth(line.saturating_sub(1))
-            .and_then(|l| l.split_once('='))
-            .map(|(k, _)| k.trim())
-            .filter(|k| !k.is_empty() && !k.starts_with('[') && !e.message().contains(k));
-        let at = key.map_or(String::new(), |k| format!(" (at `{k}`)"));
+        let at = value_key(&text, e.span()).map_or(String::new(), |k| format!(" (at `{k}`)"));
         format!(
             "{}:{line}:{col}: error: {}{at}",
             file.display(),
@@ -185,6 +178,22 @@ pub fn parse_toml_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T
         )
     })?;
     Ok((value, text))
+}
+
+/// The key whose value an error's span points into: a bad value's
+/// message does not say whose it is. `None` unless the span starts after
+/// the `=` of a `key = value` line (a missing field's span is the whole
+/// document's, an unknown key's is the key itself).
+fn value_key(text: &str, span: Option<std::ops::Range<usize>>) -> Option<&str> {
+    let start = span?.start;
+    if start == 0 || start > text.len() {
+        return None;
+    }
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next()?;
+    let eq = line.find('=')?;
+    let key = line[..eq].trim();
+    (start > line_start + eq && !key.is_empty() && !key.starts_with('[')).then_some(key)
 }
 
 /// Reads a route file.
@@ -338,8 +347,9 @@ pub fn setup(file: &Path, rf: &RouteFile, width_m: f64) -> Result<RouteSetup, St
     })
 }
 
-/// Default tolerance of route runs (relative and absolute): the route
-/// indexes agree with those at 1e-6 to about 1e-4 relative (docs/routes.md).
+/// Default tolerance of route runs (relative and absolute): by RK43 the
+/// route torques agree with DOPRI5's at 1e-9 to about 6e-4 relative at
+/// 10 km/h and below 1e-4 from 30 km/h (docs/routes.md).
 pub const DEFAULT_RTOL: f64 = 1e-5;
 
 /// The integrator of route runs (`[integration] method`).
@@ -348,8 +358,9 @@ pub const DEFAULT_RTOL: f64 = 1e-5;
 pub enum RouteIntegrator {
     /// Classical RK4 with its FSAL third-order error estimate (the
     /// default): at the default tolerance 29–32 % fewer evaluations than
-    /// DOPRI5 over the shipped routes, and closer to a tight reference
-    /// (docs/dynamics.md).
+    /// DOPRI5 over the shipped routes, with a smaller largest torque
+    /// difference from a tight reference (the route torque at 10 km/h a
+    /// little further off; docs/dynamics.md).
     Rk43,
     /// Dormand–Prince 5(4), the default before session 14.
     Dopri5,
@@ -894,7 +905,14 @@ mod tests {
         ));
         std::fs::write(&f, format!("{lane}[integration]\nmethod = \"euler\"\n")).unwrap();
         let e = read_route(&f).unwrap_err();
-        assert!(e.contains("bad.toml:6:") && e.contains("method"), "{e}");
+        assert!(
+            e.contains("bad.toml:6:10") && e.contains("(at `method`)"),
+            "{e}"
+        );
+        // A missing field is the document's, not the first line's key's.
+        std::fs::write(&f, "speeds_kmh = [10]\n").unwrap();
+        let e = read_route(&f).unwrap_err();
+        assert!(e.contains("kind") && !e.contains("(at `"), "{e}");
     }
 
     /// The rider on the steady circle settles on the trim of the same
