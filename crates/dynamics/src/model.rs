@@ -2588,6 +2588,16 @@ impl Model {
         Ok(out)
     }
 
+    /// Each tire's side-slip angle from the lagged slips `aux`
+    /// (`[κ₁, tan α₁, κ₂, tan α₂, …]`), rad, as [`WheelState::alpha_rad`];
+    /// empty for rolling contact.
+    pub fn slip_angles(&self, aux: &DVector<f64>) -> Vec<f64> {
+        (0..self.tires.len())
+            .filter_map(|wi| aux.get(2 * wi + 1))
+            .map(|t| t.atan())
+            .collect()
+    }
+
     /// `u` with every wheel spin set so that its contact does not slip
     /// longitudinally (the other speeds as given; tires only).
     pub fn rolling_spins(

@@ -691,15 +691,7 @@ fn evaluate(
             drive_torque_nm: s.controls.get(1).copied().unwrap_or(0.0),
             lateral_accel_mps2: u[Coord::X as usize] * u[Coord::Yaw as usize],
             wheel_steer_rad: s.wheel_steer_rad.clone(),
-            // The lagged slips `[κ₁, tan α₁, …]` (as WheelState::alpha_rad).
-            wheel_slip_rad: s
-                .state
-                .aux
-                .iter()
-                .skip(1)
-                .step_by(2)
-                .map(|t| t.atan())
-                .collect(),
+            wheel_slip_rad: model.slip_angles(&s.state.aux),
         });
     }
     // v̇_y by central differences.

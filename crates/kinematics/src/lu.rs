@@ -52,60 +52,36 @@ impl SmallLu {
 
     /// Solves `A x = b` in place (`b.len() == n`).
     pub(crate) fn solve(&self, b: &mut [f64]) {
-        // The pose solve's blocks are one or two bodies: the same
-        // operations in the same order with the order a constant, which
-        // the compiler unrolls.
-        if let Ok(b6) = <&mut [f64; 6]>::try_from(&mut *b)
-            && self.n == 6
-        {
-            return self.solve_order(b6);
-        }
-        if let Ok(b12) = <&mut [f64; 12]>::try_from(&mut *b)
-            && self.n == 12
-        {
-            return self.solve_order(b12);
-        }
-        self.solve_any(b)
-    }
-
-    /// [`SmallLu::solve`] for the order `N == self.n`.
-    fn solve_order<const N: usize>(&self, b: &mut [f64; N]) {
-        let a = &self.a;
-        for (k, &p) in self.piv.iter().enumerate() {
-            if p != k {
-                b.swap(k, p);
-            }
-        }
-        for i in 1..N {
-            let row = &a[i * N..i * N + i];
-            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
-            b[i] -= s;
-        }
-        for i in (0..N).rev() {
-            let row = &a[i * N + i + 1..(i + 1) * N];
-            let s: f64 = row.iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
-            b[i] = (b[i] - s) / a[i * N + i];
+        debug_assert_eq!(b.len(), self.n);
+        // As in `new`: orders 6 and 12 with the order a constant.
+        match (self.n, b.len()) {
+            (6, 6) => substitute(6, &self.a, &self.piv, b),
+            (12, 12) => substitute(12, &self.a, &self.piv, b),
+            (n, _) => substitute(n, &self.a, &self.piv, b),
         }
     }
+}
 
-    fn solve_any(&self, b: &mut [f64]) {
-        let n = self.n;
-        debug_assert_eq!(b.len(), n);
-        for (k, &p) in self.piv.iter().enumerate() {
-            if p != k {
-                b.swap(k, p);
-            }
+/// Solves `L U x = P b` in place by the factors of [`eliminate`]: the row
+/// swaps, forward substitution with the unit `L`, back substitution with
+/// `U`.
+#[inline(always)]
+fn substitute(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
+    let (a, b) = (&a[..n * n], &mut b[..n]);
+    for (k, &p) in piv.iter().enumerate() {
+        if p != k {
+            b.swap(k, p);
         }
-        for i in 1..n {
-            let row = &self.a[i * n..i * n + i];
-            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
-            b[i] -= s;
-        }
-        for i in (0..n).rev() {
-            let row = &self.a[i * n + i + 1..(i + 1) * n];
-            let s: f64 = row.iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
-            b[i] = (b[i] - s) / self.a[i * n + i];
-        }
+    }
+    for i in 1..n {
+        let row = &a[i * n..i * n + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+        b[i] -= s;
+    }
+    for i in (0..n).rev() {
+        let row = &a[i * n + i + 1..(i + 1) * n];
+        let s: f64 = row.iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+        b[i] = (b[i] - s) / a[i * n + i];
     }
 }
 
@@ -210,7 +186,7 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
             let (mut x1, mut x2) = (b.clone(), b.clone());
             lu.solve(&mut x1);
-            lu.solve_any(&mut x2);
+            substitute(std::hint::black_box(n), &lu.a, &lu.piv, &mut x2);
             assert_eq!(x1, x2);
             let r: f64 = (0..n)
                 .map(|i| ((0..n).map(|j| a[i * n + j] * x1[j]).sum::<f64>() - b[i]).abs())

@@ -119,20 +119,22 @@ pub enum SimulateFormat {
 fn options(a: &SimulateArgs) -> Result<SimulateOptions, String> {
     let steer_torque = summed(&a.torque).map_err(|e| format!("error: steering torque: {e}"))?;
     let drive_torque = summed(&a.drive).map_err(|e| format!("error: drive torque: {e}"))?;
-    let mut sim = simulation(
-        a.integrator == IntegratorKind::Rk4,
-        a.dt,
-        a.rtol,
-        a.atol,
-        a.duration,
-    );
-    if a.integrator == IntegratorKind::Rk43 {
-        sim.integrator = trike_dynamics::sim::Integrator::Rk43 {
-            rtol: a.rtol,
-            atol: a.atol,
-            max_step_s: 0.05,
-        };
-    }
+    use trike_dynamics::sim::Integrator;
+    let (rtol, atol, max_step_s) = (a.rtol, a.atol, 0.05);
+    let integrator = match a.integrator {
+        IntegratorKind::Dopri5 => Integrator::Dopri5 {
+            rtol,
+            atol,
+            max_step_s,
+        },
+        IntegratorKind::Rk43 => Integrator::Rk43 {
+            rtol,
+            atol,
+            max_step_s,
+        },
+        IntegratorKind::Rk4 => Integrator::Rk4 { dt_s: a.dt },
+    };
+    let mut sim = simulation(integrator, a.dt, a.duration);
     sim.capsize_roll_rad = a.capsize_deg.to_radians();
     let kick = KickOptions {
         speed_mps: a.speed,

@@ -639,19 +639,15 @@ fn stats(s: Stats) -> RunStats {
     }
 }
 
-/// The simulation options of `trike simulate`'s defaults: Dormand–Prince
-/// with `rtol`, `atol` and 50 ms steps at most, or RK4 at `dt`.
-pub fn simulation(rk4: bool, dt_s: f64, rtol: f64, atol: f64, duration_s: f64) -> Simulation {
+/// The simulation options of `trike simulate`: `integrator` for
+/// `duration_s`, a sample every `dt_s`, the other options their defaults.
+pub fn simulation(
+    integrator: trike_dynamics::sim::Integrator,
+    dt_s: f64,
+    duration_s: f64,
+) -> Simulation {
     Simulation {
-        integrator: if rk4 {
-            trike_dynamics::sim::Integrator::Rk4 { dt_s }
-        } else {
-            trike_dynamics::sim::Integrator::Dopri5 {
-                rtol,
-                atol,
-                max_step_s: 0.05,
-            }
-        },
+        integrator,
         duration_s,
         output_step_s: dt_s,
         ..Simulation::default()
